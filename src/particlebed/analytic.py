@@ -1,0 +1,55 @@
+"""Closed-form k_eff of a bed at given conditions: the numbers behind ``particlebed model``."""
+
+from particlebed.config import BedGeometry, Conditions
+from particlebed.errors import ParameterError
+from particlebed.physics import bed_models
+from particlebed.physics.bed_models import BedModelResult
+from particlebed.physics.radiation import radiative_conductivity
+from particlebed.properties import properties
+
+MODELS = ("zbs", "kunii-smith", "maxwell", "series", "parallel", "hashin-shtrikman")
+
+
+def bed_model(name: str, conditions: Conditions, geometry: BedGeometry) -> BedModelResult:
+    """Evaluate closed-form model ``name`` (one of :data:`MODELS`).
+
+    ``zbs`` includes rarefaction (Smoluchowski factor) and radiation as in the VDI Heat Atlas;
+    the other models use the continuum gas conductivity and, for ``kunii-smith``, add the
+    radiative conductivity k_r = 4 sigma T^3 D / (2/eps - 1) in parallel (paper Eq. 5).
+    ``geometry.k_s_W_mK`` overrides the material's k_s(T); ``geometry.emissivity`` its emissivity.
+    """
+    if name not in MODELS:
+        raise ParameterError("model", name, "one of " + ", ".join(MODELS))
+    p = properties(conditions)
+    k_s = geometry.k_s_W_mK if geometry.k_s_W_mK is not None else p.solid_conductivity_W_mK
+    k_g = p.gas_conductivity_W_mK
+    eps = geometry.emissivity if geometry.emissivity is not None else p.emissivity
+    psi = geometry.porosity
+    T = conditions.temperature_K
+    if name == "zbs":
+        from particlebed.physics.gas import gas_species
+
+        species = gas_species(conditions.gas)
+        lmod = bed_models.zbs_modified_mean_free_path(
+            T,
+            conditions.pressure_Pa,
+            k_g,
+            p.cp_J_kgK,
+            species.molar_mass_kg_mol,
+            p.accommodation_coefficient,
+        )
+        return bed_models.zehner_bauer_schlunder(psi, k_s, k_g, geometry.diameter_m, T, eps, lmod)
+    if name == "kunii-smith":
+        ks = bed_models.kunii_smith(psi, k_s, k_g)
+        k_r = radiative_conductivity(T, geometry.diameter_m, eps)
+        parts = dict(ks.parts, k_conduction_W_mK=ks.k_eff_W_mK, k_r_W_mK=k_r)
+        return BedModelResult("kunii-smith", ks.k_eff_W_mK + k_r, parts)
+    base = {"k_s_W_mK": k_s, "k_g_W_mK": k_g, "porosity": psi}
+    if name == "series":
+        return BedModelResult(name, bed_models.series(psi, k_s, k_g), base)
+    if name == "parallel":
+        return BedModelResult(name, bed_models.parallel(psi, k_s, k_g), base)
+    lower, upper = bed_models.hashin_shtrikman_bounds(1.0 - psi, k_s, k_g)
+    if name == "maxwell":
+        return BedModelResult(name, bed_models.maxwell_garnett(1.0 - psi, k_s, k_g), base)
+    return BedModelResult(name, lower, dict(base, k_lower_W_mK=lower, k_upper_W_mK=upper))

@@ -1,0 +1,61 @@
+"""Entry point of the ``particlebed`` command."""
+
+import argparse
+import re
+import sys
+
+from particlebed import __version__
+from particlebed.errors import ParameterError
+
+# Subcommand modules, each with add_parser(subparsers) and run(args) -> int.
+SUBCOMMANDS = ("props", "model")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="particlebed",
+        description="Effective thermal conductivity of particle beds from their packing.",
+    )
+    parser.add_argument("--version", action="version", version=f"particlebed {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    import importlib
+
+    for name in SUBCOMMANDS:
+        importlib.import_module(f"particlebed.cli.{name}").add_parser(sub)
+    return parser
+
+
+_NEGATIVE_VALUE = re.compile(r"^-\.?\d")
+
+
+def _attach_negative_values(argv: list[str]) -> list[str]:
+    """Turn ``--pressure -5torr`` into ``--pressure=-5torr``.
+
+    argparse reads a token like ``-5torr`` as an unknown option; a negative value must reach the
+    range check, which then names the parameter and the allowed range.
+    """
+    out: list[str] = []
+    for tok in argv:
+        if out and _NEGATIVE_VALUE.match(tok) and out[-1].startswith("--") and "=" not in out[-1]:
+            out[-1] = f"{out[-1]}={tok}"
+        else:
+            out.append(tok)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the CLI; user errors print one line to stderr and return 2."""
+    argv = _attach_negative_values(list(sys.argv[1:] if argv is None else argv))
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except ParameterError as exc:
+        print(f"particlebed {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("particlebed: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

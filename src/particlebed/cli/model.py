@@ -1,0 +1,40 @@
+"""``particlebed model NAME``: closed-form bed conductivity models."""
+
+import argparse
+
+from particlebed.analytic import MODELS, bed_model
+from particlebed.cli.common import add_conditions_options, conditions_overrides, emit
+from particlebed.config import BedGeometry, Conditions, build_section, load_toml
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("model", help="closed-form k_eff: " + ", ".join(MODELS))
+    p.add_argument("name", choices=MODELS, help="model")
+    p.add_argument("--diameter", "-D", help="particle diameter, m (e.g. 330e-6 or 330um)")
+    p.add_argument("--porosity", help="gas volume fraction (0..1)")
+    p.add_argument("--emissivity", help="particle emissivity (default: the material's)")
+    p.add_argument("--ks", help="solid conductivity W/m K (default: the material's k_s(T))")
+    add_conditions_options(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    toml = load_toml(args.config) if args.config else {}
+    cond = build_section(
+        Conditions, toml.get("conditions"), conditions_overrides(args), "conditions"
+    )
+    geom = build_section(
+        BedGeometry,
+        toml.get("bed"),
+        {
+            "diameter_m": args.diameter,
+            "porosity": args.porosity,
+            "emissivity": args.emissivity,
+            "k_s_W_mK": args.ks,
+        },
+        "bed",
+    )
+    result = bed_model(args.name, cond, geom)
+    emit(result.to_dict(), args.json, f"{args.name} model")
+    return 0

@@ -1,0 +1,22 @@
+"""``particlebed props``: gas, interface and solid properties at one condition."""
+
+import argparse
+
+from particlebed.cli.common import add_conditions_options, conditions_overrides, emit
+from particlebed.config import Conditions, build_section, load_toml
+from particlebed.properties import properties
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("props", help="gas, Kapitza and solid properties at one T and P")
+    add_conditions_options(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    toml = load_toml(args.config).get("conditions", {}) if args.config else {}
+    cond = build_section(Conditions, toml, conditions_overrides(args), "conditions")
+    props = properties(cond)
+    emit(props.to_dict(), args.json, f"Properties of {props.gas} / {props.solid}")
+    return 0

@@ -1,0 +1,171 @@
+"""Configuration: TOML files (stdlib ``tomllib``) loaded into frozen, validated dataclasses.
+
+Every field of a config dataclass is declared with :func:`param`, which records its SI unit,
+its allowed range and the parser that turns user text (``"760torr"``, ``"25C"``) into SI. The
+same checks run whether a section is built from TOML, from CLI options or in Python, and they
+run before any computation. CLI options override TOML values (:func:`build_section`).
+"""
+
+import dataclasses
+import tomllib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TypeVar
+
+from particlebed.errors import ParameterError, check_range
+from particlebed.units import parse_length, parse_number, parse_pressure, parse_temperature
+
+T = TypeVar("T")
+
+
+def param(
+    default: Any,
+    unit: str = "",
+    low: float | None = None,
+    high: float | None = None,
+    *,
+    parse: Callable[[Any, str], Any] = parse_number,
+    low_inclusive: bool = True,
+    high_inclusive: bool = True,
+    doc: str = "",
+) -> Any:
+    """A config field with unit, range and parser recorded in its metadata."""
+    meta = dict(
+        unit=unit,
+        low=low,
+        high=high,
+        parse=parse,
+        low_inclusive=low_inclusive,
+        high_inclusive=high_inclusive,
+        doc=doc,
+    )
+    if isinstance(default, list | dict):
+        return field(default_factory=lambda: type(default)(default), metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+def _text(value: Any, parameter: str) -> str:
+    return str(value)
+
+
+def _flag(value: Any, parameter: str) -> bool:
+    if isinstance(value, bool):
+        return value
+    s = str(value).strip().lower()
+    if s in ("1", "true", "yes", "on"):
+        return True
+    if s in ("0", "false", "no", "off"):
+        return False
+    raise ParameterError(parameter, value, "true or false")
+
+
+def _int(value: Any, parameter: str) -> int:
+    v = parse_number(value, parameter)
+    if v != int(v):
+        raise ParameterError(parameter, value, "an integer")
+    return int(v)
+
+
+def _list_of(parse: Callable[[Any, str], Any]) -> Callable[[Any, str], tuple]:
+    def parse_list(value: Any, parameter: str) -> tuple:
+        items = value if isinstance(value, list | tuple) else str(value).split(",")
+        return tuple(parse(v, parameter) for v in items)
+
+    return parse_list
+
+
+def validate(obj: Any) -> None:
+    """Check every numeric field (or every element of a tuple field) against its range."""
+    for f in dataclasses.fields(obj):
+        m = f.metadata
+        if not m or (m["low"] is None and m["high"] is None):
+            continue
+        value = getattr(obj, f.name)
+        if value is None:
+            continue
+        unit = f" {m['unit']}" if m["unit"] else ""
+        for v in value if isinstance(value, tuple) else (value,):
+            check_range(
+                f.name,
+                v,
+                m["low"],
+                m["high"],
+                low_inclusive=m["low_inclusive"],
+                high_inclusive=m["high_inclusive"],
+                unit=unit,
+            )
+
+
+def build_section(
+    cls: type[T],
+    mapping: Mapping[str, Any] | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    section: str = "",
+) -> T:
+    """Build config dataclass ``cls`` from a TOML mapping, CLI overrides winning.
+
+    Unknown keys, unparsable values and out-of-range values raise :class:`ParameterError`.
+    Override values that are ``None`` are ignored (an option the user did not give).
+    """
+    merged = dict(mapping or {})
+    merged.update({k: v for k, v in (overrides or {}).items() if v is not None})
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    kwargs = {}
+    for key, value in merged.items():
+        if key not in fields:
+            where = f"[{section}] " if section else ""
+            raise ParameterError(f"{where}{key}", value, "known keys " + ", ".join(fields))
+        parse = fields[key].metadata.get("parse", parse_number)
+        kwargs[key] = value if value is None else parse(value, key)
+    try:
+        return cls(**kwargs)
+    except ParameterError as exc:
+        raw = merged.get(exc.parameter)
+        if isinstance(raw, str) and exc.parameter in fields:
+            unit = fields[exc.parameter].metadata.get("unit", "")
+            shown = f"{raw} (= {exc.value:g} {unit})".replace(" )", ")")
+            raise ParameterError(exc.parameter, shown, exc.allowed) from None
+        raise
+
+
+def load_toml(path: str | Path) -> dict[str, Any]:
+    """Read a TOML file, turning file and syntax problems into :class:`ParameterError`."""
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError("config", str(path), "an existing TOML file")
+    try:
+        return tomllib.loads(p.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError("config", str(path), f"valid TOML ({exc})") from None
+
+
+@dataclass(frozen=True)
+class Conditions:
+    """Gas, solid and thermodynamic state of one evaluation."""
+
+    gas: str = param("N2", parse=_text, doc="gas name: N2, He, Ar, air, CO2")
+    solid: str = param("silica", parse=_text, doc="built-in material name or TOML file")
+    temperature_K: float = param(298.15, "K", 100.0, 2000.0, parse=parse_temperature)
+    pressure_Pa: float = param(
+        101325.0, "Pa", 1e-4, 1e7, parse=parse_pressure, doc="gas pressure (0.01 Torr = vacuum)"
+    )
+    molecular_diameter_m: float | None = param(
+        None, "m", 1e-11, 1e-8, parse=parse_length, doc="override of the gas's kinetic diameter"
+    )
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+@dataclass(frozen=True)
+class BedGeometry:
+    """Particle size and porosity for the closed-form bed models."""
+
+    diameter_m: float = param(330e-6, "m", 1e-7, 0.1, parse=parse_length)
+    porosity: float = param(0.43, "", 0.0, 1.0, low_inclusive=False, high_inclusive=False)
+    emissivity: float | None = param(None, "", 0.0, 1.0, low_inclusive=False)
+    k_s_W_mK: float | None = param(None, "W/m K", 0.0, None, low_inclusive=False)
+
+    def __post_init__(self) -> None:
+        validate(self)

@@ -1,0 +1,1 @@
+"""Property and closed-form models. Each module reads like the formulas it implements."""

@@ -1,0 +1,201 @@
+"""Closed-form effective-conductivity models of packed beds and two-phase media.
+
+Notation: porosity psi (gas volume fraction), solid fraction f = 1 - psi, k_s solid and k_g gas
+conductivity (W/m K). Every function returns W/m K unless stated.
+"""
+
+from dataclasses import asdict, dataclass, field
+from math import log, pi, sqrt
+
+from particlebed.errors import check_range
+from particlebed.physics.constants import GAS_CONSTANT_J_molK, STEFAN_BOLTZMANN_W_m2K4
+
+
+@dataclass(frozen=True)
+class BedModelResult:
+    """k_eff of a closed-form model and the named intermediate quantities it has."""
+
+    model: str
+    k_eff_W_mK: float
+    parts: dict[str, float] = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d.update(d.pop("parts"))
+        return d
+
+
+def _check_porosity(porosity: float) -> float:
+    return check_range("porosity", porosity, 0.0, 1.0)
+
+
+def series(porosity: float, k_s: float, k_g: float) -> float:
+    """Layers across the heat flow: 1/k = psi/k_g + (1 - psi)/k_s (lower Wiener bound)."""
+    _check_porosity(porosity)
+    return 1.0 / (porosity / k_g + (1.0 - porosity) / k_s)
+
+
+def parallel(porosity: float, k_s: float, k_g: float) -> float:
+    """Layers along the heat flow: k = psi k_g + (1 - psi) k_s (upper Wiener bound)."""
+    _check_porosity(porosity)
+    return porosity * k_g + (1.0 - porosity) * k_s
+
+
+def maxwell_garnett(solid_fraction: float, k_inclusion: float, k_matrix: float) -> float:
+    """Maxwell-Garnett: spheres of k_inclusion at volume fraction f in k_matrix.
+
+    k / k_m = 1 + 3 f beta / (1 - f beta), beta = (a - 1)/(a + 2), a = k_i / k_m.
+    Equals the Hashin-Shtrikman lower bound when k_inclusion > k_matrix (physics.md section 5).
+    """
+    f = check_range("solid_fraction", solid_fraction, 0.0, 1.0)
+    a = k_inclusion / k_matrix
+    beta = (a - 1.0) / (a + 2.0)
+    return k_matrix * (1.0 + 3.0 * f * beta / (1.0 - f * beta))
+
+
+def hashin_shtrikman_bounds(solid_fraction: float, k_s: float, k_g: float) -> tuple[float, float]:
+    """Hashin-Shtrikman (1962) bounds (lower, upper) for an isotropic two-phase medium."""
+    f = check_range("solid_fraction", solid_fraction, 0.0, 1.0)
+    k_lo, k_hi = (k_g, k_s) if k_s >= k_g else (k_s, k_g)
+    f_hi = f if k_s >= k_g else 1.0 - f  # volume fraction of the better conductor
+    lower = maxwell_garnett(f_hi, k_hi, k_lo)
+    if k_hi == k_lo:
+        return lower, lower
+    upper = k_hi + (1.0 - f_hi) / (1.0 / (k_lo - k_hi) + f_hi / (3.0 * k_hi))
+    return lower, upper
+
+
+def rayleigh_simple_cubic(solid_fraction: float, k_s: float, k_g: float) -> float:
+    """Rayleigh (1892) three-term result for a simple-cubic array of spheres, along a cube axis.
+
+    k/k_m = 1 + 3 f / (1/beta - f - 1.305 beta3 f^(10/3)), beta = (a-1)/(a+2),
+    beta3 = (a - 1)/(a + 4/3); good to about 1 % for f <= 0.3 (physics.md section 5).
+    """
+    f = check_range("solid_fraction", solid_fraction, 0.0, pi / 6)
+    a = k_s / k_g
+    beta = (a - 1.0) / (a + 2.0)
+    beta3 = (a - 1.0) / (a + 4.0 / 3.0)
+    return k_g * (1.0 + 3.0 * f / (1.0 / beta - f - 1.305 * beta3 * f ** (10.0 / 3.0)))
+
+
+def zbs_modified_mean_free_path(
+    temperature_K: float,
+    pressure_Pa: float,
+    gas_conductivity_W_mK: float,
+    cp_J_kgK: float,
+    molar_mass_kg_mol: float,
+    accommodation: float,
+) -> float:
+    """Modified mean free path l of the VDI Heat Atlas (D6.3, Smoluchowski effect), m.
+
+    l = 2 (2 - alpha)/alpha * sqrt(2 pi R T / M) * k_g / (P (2 c_p - R/M)).
+    """
+    r_spec = GAS_CONSTANT_J_molK / molar_mass_kg_mol
+    return (
+        2.0
+        * (2.0 - accommodation)
+        / accommodation
+        * sqrt(2.0 * pi * GAS_CONSTANT_J_molK * temperature_K / molar_mass_kg_mol)
+        * gas_conductivity_W_mK
+        / (pressure_Pa * (2.0 * cp_J_kgK - r_spec))
+    )
+
+
+def zehner_bauer_schlunder(
+    porosity: float,
+    k_s: float,
+    k_g: float,
+    diameter_m: float,
+    temperature_K: float,
+    emissivity: float,
+    modified_mean_free_path_m: float = 0.0,
+    flattening: float = 0.0077,
+    shape_factor: float = 1.25,
+) -> BedModelResult:
+    """Zehner-Bauer-Schlunder model as given in the VDI Heat Atlas (D6.3, Tsotsas).
+
+    k/k_g = (1 - sqrt(1-psi)) psi [(psi - 1 + 1/k_G)^-1 + k_rad]
+            + sqrt(1-psi) [phi k_p + (1 - phi) k_c]
+
+    with k_p = k_s/k_g, k_G = 1/(1 + l/D) (Smoluchowski), k_rad = 4 sigma T^3 D /
+    ((2/eps - 1) k_g), deformation factor B = C_f ((1-psi)/psi)^(10/9), C_f = 1.25 for spheres,
+    and flattening coefficient phi (0.0077 for spheres).
+    """
+    psi = check_range("porosity", porosity, 0.0, 1.0, low_inclusive=False)
+    check_range("diameter", diameter_m, 0.0, None, low_inclusive=False, unit=" m")
+    check_range("emissivity", emissivity, 0.0, 1.0, low_inclusive=False)
+    kp = k_s / k_g
+    kG = 1.0 / (1.0 + modified_mean_free_path_m / diameter_m)
+    krad = 4.0 * STEFAN_BOLTZMANN_W_m2K4 * temperature_K**3 * diameter_m
+    krad /= (2.0 / emissivity - 1.0) * k_g
+    B = shape_factor * ((1.0 - psi) / psi) ** (10.0 / 9.0)
+    if psi < 1.0:
+        N = 1.0 / kG * (1.0 + (krad - B * kG) / kp) - B * (1.0 / kG - 1.0) * (1.0 + krad / kp)
+        kc = (
+            2.0
+            / N
+            * (
+                B
+                * (kp + krad - 1.0)
+                / (N**2 * kG * kp)
+                * log((kp + krad) / (B * (kG + (1.0 - kG) * (kp + krad))))
+                + (B + 1.0) / (2.0 * B) * (krad / kG - B * (1.0 + (1.0 - kG) * krad))
+                - (B - 1.0) / (N * kG)
+            )
+        )
+    else:
+        kc = 0.0
+    s = sqrt(1.0 - psi)
+    k_void = (1.0 - s) * psi * (1.0 / (psi - 1.0 + 1.0 / kG) + krad)
+    k_core = s * (flattening * kp + (1.0 - flattening) * kc)
+    k = k_g * (k_void + k_core)
+    return BedModelResult(
+        "zbs",
+        k,
+        {
+            "k_s_W_mK": k_s,
+            "k_g_W_mK": k_g,
+            "porosity": psi,
+            "knudsen_factor_kG": kG,
+            "modified_mean_free_path_m": modified_mean_free_path_m,
+            "radiation_number_krad": krad,
+            "deformation_factor_B": B,
+            "flattening_coefficient": flattening,
+            "k_core_W_mK": k_g * k_core,
+            "k_void_W_mK": k_g * k_void,
+        },
+    )
+
+
+def _kunii_smith_phi(kappa: float, n: float) -> float:
+    sin2 = 1.0 / n
+    cos = sqrt(1.0 - sin2)
+    r = (kappa - 1.0) / kappa
+    return 0.5 * r**2 * sin2 / (log(kappa - (kappa - 1.0) * cos) - r * (1.0 - cos)) - 2.0 / (
+        3.0 * kappa
+    )
+
+
+def kunii_smith(porosity: float, k_s: float, k_g: float, beta: float = 1.0) -> BedModelResult:
+    """Kunii & Smith (1960) stagnant bed conductivity without radiation.
+
+    k/k_g = psi + beta (1 - psi) / (phi + (2/3) k_g/k_s), with phi interpolated linearly in psi
+    between the loose (n = 1.5, psi = 0.476) and close (n = 4 sqrt 3, psi = 0.260) packings.
+    """
+    psi = check_range("porosity", porosity, 0.0, 1.0)
+    kappa = k_s / k_g
+    check_range("k_s/k_g", kappa, 1.0, None, low_inclusive=False)
+    phi1 = _kunii_smith_phi(kappa, 1.5)
+    phi2 = _kunii_smith_phi(kappa, 4.0 * sqrt(3.0))
+    if psi <= 0.260:
+        phi = phi2
+    elif psi >= 0.476:
+        phi = phi1
+    else:
+        phi = phi2 + (phi1 - phi2) * (psi - 0.260) / (0.476 - 0.260)
+    k = k_g * (psi + beta * (1.0 - psi) / (phi + 2.0 / 3.0 / kappa))
+    return BedModelResult(
+        "kunii-smith",
+        k,
+        {"k_s_W_mK": k_s, "k_g_W_mK": k_g, "porosity": psi, "phi": phi, "phi1": phi1, "phi2": phi2},
+    )

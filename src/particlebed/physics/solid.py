@@ -1,0 +1,133 @@
+"""Solid materials: elastic, thermal and radiative data, replaceable by a TOML file.
+
+A material file looks like ``data/materials/silica.toml``::
+
+    name = "silica"
+    density_kg_m3 = 2600
+    youngs_modulus_Pa = 72e9
+    poisson_ratio = 0.278
+    emissivity = 0.85
+    molar_mass_kg_mol = 60.08e-3
+    restitution = 0.7
+    friction = 0.3
+    work_of_adhesion_J_m2 = 0.05
+    [conductivity]            # piecewise-linear table k(T)
+    temperature_K = [200, 1300]
+    k_W_mK = [1.2318, 2.7102]
+
+Pass a built-in name (``silica``, ``alumina``, ``bauxite``) or a path to such a file.
+"""
+
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from particlebed.errors import ParameterError, check_range
+
+
+@dataclass(frozen=True)
+class SolidMaterial:
+    """A particle material (SI units).
+
+    ``conductivity_temperature_K`` and ``conductivity_W_mK`` tabulate k_s(T); values in between
+    are interpolated linearly and temperatures outside the table are rejected.
+    """
+
+    name: str
+    density_kg_m3: float
+    youngs_modulus_Pa: float
+    poisson_ratio: float
+    emissivity: float
+    molar_mass_kg_mol: float
+    conductivity_temperature_K: tuple[float, ...]
+    conductivity_W_mK: tuple[float, ...]
+    restitution: float = 0.7
+    friction: float = 0.3
+    work_of_adhesion_J_m2: float = 0.05
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        check_range("density_kg_m3", self.density_kg_m3, 0, None, low_inclusive=False)
+        check_range("youngs_modulus_Pa", self.youngs_modulus_Pa, 0, None, low_inclusive=False)
+        check_range("poisson_ratio", self.poisson_ratio, -1, 0.5, high_inclusive=False)
+        check_range("emissivity", self.emissivity, 0, 1, low_inclusive=False)
+        check_range("molar_mass_kg_mol", self.molar_mass_kg_mol, 0, None, low_inclusive=False)
+        check_range("restitution", self.restitution, 0, 1, low_inclusive=False)
+        check_range("friction", self.friction, 0, None)
+        check_range("work_of_adhesion_J_m2", self.work_of_adhesion_J_m2, 0, None)
+        t = np.asarray(self.conductivity_temperature_K, float)
+        k = np.asarray(self.conductivity_W_mK, float)
+        if t.ndim != 1 or t.size < 2 or t.size != k.size or np.any(np.diff(t) <= 0):
+            raise ParameterError(
+                "conductivity table",
+                f"{len(t)} temperatures / {len(k)} values",
+                "at least two strictly increasing temperatures with one k each",
+            )
+        if np.any(k <= 0):
+            raise ParameterError("conductivity table", list(k), "k > 0 W/m K")
+
+    @property
+    def temperature_range_K(self) -> tuple[float, float]:
+        """Range of the conductivity table, K."""
+        return self.conductivity_temperature_K[0], self.conductivity_temperature_K[-1]
+
+    def conductivity(self, temperature_K: float) -> float:
+        """Thermal conductivity k_s(T), W/m K."""
+        lo, hi = self.temperature_range_K
+        check_range("temperature", temperature_K, lo, hi, unit=f" K (data of {self.name})")
+        return float(
+            np.interp(temperature_K, self.conductivity_temperature_K, self.conductivity_W_mK)
+        )
+
+    @property
+    def shear_modulus_Pa(self) -> float:
+        """G = E / (2 (1 + nu)), Pa."""
+        return self.youngs_modulus_Pa / (2.0 * (1.0 + self.poisson_ratio))
+
+
+BUILTIN_MATERIALS = ("silica", "alumina", "bauxite")
+
+
+def material_from_mapping(data: dict, source: str = "") -> SolidMaterial:
+    """Build a :class:`SolidMaterial` from a parsed TOML mapping."""
+    data = dict(data)
+    cond = data.pop("conductivity", None)
+    if not isinstance(cond, dict):
+        raise ParameterError("conductivity", cond, "a table with temperature_K and k_W_mK arrays")
+    try:
+        return SolidMaterial(
+            conductivity_temperature_K=tuple(float(x) for x in cond["temperature_K"]),
+            conductivity_W_mK=tuple(float(x) for x in cond["k_W_mK"]),
+            source=data.pop("source", source),
+            **data,
+        )
+    except TypeError as exc:
+        raise ParameterError("material file", source, f"known keys only ({exc})") from None
+    except KeyError as exc:
+        raise ParameterError("conductivity", cond, f"key {exc} present") from None
+
+
+def load_material(name_or_path: str | Path) -> SolidMaterial:
+    """A built-in material by name (``silica``, ``alumina``, ``bauxite``) or a TOML file path."""
+    text = str(name_or_path)
+    if text.lower() in BUILTIN_MATERIALS:
+        ref = resources.files("particlebed") / "data" / "materials" / f"{text.lower()}.toml"
+        return material_from_mapping(tomllib.loads(ref.read_text()), f"builtin:{text.lower()}")
+    path = Path(text)
+    if not path.is_file():
+        raise ParameterError(
+            "solid", text, f"a built-in material ({', '.join(BUILTIN_MATERIALS)}) or a TOML file"
+        )
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError("solid", text, f"a valid TOML file ({exc})") from None
+    return material_from_mapping(data, str(path))
+
+
+def silica() -> SolidMaterial:
+    """Amorphous silica of the paper (Table 1; k_s(T) = 1.344e-3 T + 0.963 W/m K)."""
+    return load_material("silica")

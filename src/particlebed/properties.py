@@ -1,0 +1,70 @@
+"""Gas, interface and solid properties at one condition (behind `particlebed props`)."""
+
+from dataclasses import asdict, dataclass
+
+from particlebed.config import Conditions
+from particlebed.physics.gas import gas_interface
+from particlebed.physics.solid import SolidMaterial, load_material
+
+
+@dataclass(frozen=True)
+class Properties:
+    """Properties of gas and solid at one (T, P), SI units in the names."""
+
+    gas: str
+    solid: str
+    temperature_K: float
+    pressure_Pa: float
+    gas_conductivity_W_mK: float
+    viscosity_Pa_s: float
+    cv_J_kgK: float
+    cp_J_kgK: float
+    gamma: float
+    density_kg_m3: float
+    mean_free_path_m: float
+    accommodation_coefficient: float
+    kapitza_resistance_m2K_W: float
+    jump_distance_m: float
+    solid_conductivity_W_mK: float
+    solid_density_kg_m3: float
+    youngs_modulus_Pa: float
+    poisson_ratio: float
+    emissivity: float
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def properties(conditions: Conditions, material: SolidMaterial | None = None) -> Properties:
+    """Evaluate gas (CoolProp), rarefaction and solid properties at ``conditions``."""
+    solid = material if material is not None else load_material(conditions.solid)
+    k_s = solid.conductivity(conditions.temperature_K)
+    gi = gas_interface(
+        conditions.gas,
+        conditions.temperature_K,
+        conditions.pressure_Pa,
+        solid.molar_mass_kg_mol,
+        conditions.molecular_diameter_m,
+    )
+    st = gi.state
+    return Properties(
+        gas=st.gas,
+        solid=solid.name,
+        temperature_K=st.temperature_K,
+        pressure_Pa=st.pressure_Pa,
+        gas_conductivity_W_mK=st.conductivity_W_mK,
+        viscosity_Pa_s=st.viscosity_Pa_s,
+        cv_J_kgK=st.cv_J_kgK,
+        cp_J_kgK=st.cp_J_kgK,
+        gamma=st.gamma,
+        density_kg_m3=st.density_kg_m3,
+        mean_free_path_m=gi.mean_free_path_m,
+        accommodation_coefficient=gi.accommodation_coefficient,
+        kapitza_resistance_m2K_W=gi.kapitza_resistance_m2K_W,
+        jump_distance_m=gi.jump_distance_m,
+        solid_conductivity_W_mK=k_s,
+        solid_density_kg_m3=solid.density_kg_m3,
+        youngs_modulus_Pa=solid.youngs_modulus_Pa,
+        poisson_ratio=solid.poisson_ratio,
+        emissivity=solid.emissivity,
+    )

@@ -1,0 +1,121 @@
+"""CLI contract of ``props`` and ``model``: JSON keys, unit parsing, one-line errors, exit 2."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from particlebed.cli.main import main
+from particlebed.units import parse_pressure, parse_temperature
+
+PROPS_KEYS = {
+    "gas_conductivity_W_mK",
+    "viscosity_Pa_s",
+    "cv_J_kgK",
+    "gamma",
+    "mean_free_path_m",
+    "accommodation_coefficient",
+    "kapitza_resistance_m2K_W",
+    "jump_distance_m",
+    "solid_conductivity_W_mK",
+}
+
+
+@pytest.mark.parametrize(
+    "text, pa",
+    [
+        ("760torr", 101325.0),
+        ("20 Torr", 20 * 101325 / 760),
+        ("101325Pa", 101325.0),
+        ("1atm", 101325.0),
+        ("0.01torr", 0.01 * 101325 / 760),
+        ("1e5", 1e5),
+    ],
+)
+def test_pressure_units(text, pa):
+    assert parse_pressure(text) == pytest.approx(pa)
+
+
+@pytest.mark.parametrize("text, k", [("298K", 298.0), ("25C", 298.15), ("300", 300.0)])
+def test_temperature_units(text, k):
+    assert parse_temperature(text) == pytest.approx(k)
+
+
+def test_props_json(capsys):
+    assert (
+        main(["props", "--gas", "He", "--temperature", "500C", "--pressure", "100torr", "--json"])
+        == 0
+    )
+    d = json.loads(capsys.readouterr().out)
+    assert PROPS_KEYS <= set(d)
+    assert d["temperature_K"] == pytest.approx(773.15)
+    assert 0.25 < d["gas_conductivity_W_mK"] < 0.35  # He at 773 K: about 0.30 W/m K
+    assert d["gamma"] == pytest.approx(5 / 3, rel=1e-3)
+
+
+@pytest.mark.parametrize(
+    "argv, word",
+    [
+        (["props", "--pressure", "-5torr"], "pressure"),
+        (["props", "--pressure", "0"], "pressure"),
+        (["props", "--temperature", "5000K"], "temperature"),
+        (["props", "--gas", "unobtainium"], "gas"),
+        (["props", "--pressure", "abc"], "pressure"),
+        (["props", "--pressure", "5parsec"], "pressure"),
+        (["model", "zbs", "--porosity", "1.2"], "porosity"),
+        (["model", "zbs", "--diameter", "-1"], "diameter"),
+    ],
+)
+def test_bad_input_one_line_exit_2(argv, word, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and word in err and "allowed" in err
+
+
+def test_console_script_no_traceback():
+    r = subprocess.run(
+        [sys.executable, "-m", "particlebed.cli.main", "props", "--pressure", "-5torr"],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr and "pressure" in r.stderr
+
+
+@pytest.mark.parametrize("name", ["zbs", "kunii-smith", "maxwell", "series", "parallel"])
+def test_model_json(name, capsys):
+    assert (
+        main(
+            [
+                "model",
+                name,
+                "--diameter",
+                "330e-6",
+                "--porosity",
+                "0.43",
+                "--temperature",
+                "298K",
+                "--pressure",
+                "760torr",
+                "--emissivity",
+                "0.9",
+                "--json",
+            ]
+        )
+        == 0
+    )
+    d = json.loads(capsys.readouterr().out)
+    assert 0.02 < d["k_eff_W_mK"] < 1.4
+
+
+def test_config_file_and_override(tmp_path, capsys):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[conditions]\ngas = "Ar"\npressure_Pa = "20torr"\ntemperature_K = "100C"\n')
+    assert main(["props", "--config", str(cfg), "--pressure", "1atm", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["gas"] == "Ar" and d["pressure_Pa"] == pytest.approx(101325.0)
+    assert d["temperature_K"] == pytest.approx(373.15)
+    cfg.write_text("[conditions]\npresure = 5\n")
+    assert main(["props", "--config", str(cfg)]) == 2
+    assert "presure" in capsys.readouterr().err
