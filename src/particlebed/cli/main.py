@@ -8,7 +8,7 @@ from particlebed import __version__
 from particlebed.errors import ParameterError
 
 # Subcommand modules, each with add_parser(subparsers) and run(args) -> int.
-SUBCOMMANDS = ("props", "model")
+SUBCOMMANDS = ("props", "model", "thw")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -46,6 +46,8 @@ def _attach_negative_values(argv: list[str]) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; user errors print one line to stderr and return 2."""
     argv = _attach_negative_values(list(sys.argv[1:] if argv is None else argv))
+    if argv[:2] == ["thw", "simulate"]:  # 'thw DATA.csv' and 'thw simulate' share one name
+        argv = ["thw-simulate", *argv[2:]]
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)

@@ -1,0 +1,140 @@
+"""`particlebed thw DATA.csv` (reduce a record) and `particlebed thw simulate` (forward model)."""
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from particlebed.cli.common import emit
+from particlebed.errors import ParameterError
+from particlebed.units import parse_length, parse_number, parse_time
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "thw",
+        help="transient hot-wire: reduce DATA.csv to k, or 'thw simulate' a record",
+        description="Reduce a hot-wire record: k = (q'/4 pi) / (d dT/d ln t). "
+        "Run 'particlebed thw simulate -h' for the forward model.",
+    )
+    p.add_argument(
+        "data", help="CSV with time_s and temperature_rise_K, resistance_ohm or voltage_V"
+    )
+    p.add_argument("--q-per-length", help="heating power per wire length q', W/m")
+    p.add_argument("--current", help="heating current I, A")
+    p.add_argument("--length", help="wire length L, m")
+    p.add_argument("--r0", help="wire resistance at the measurement temperature, ohm")
+    p.add_argument(
+        "--tcr", default="3.85e-3", help="temperature coefficient of R, 1/K (Pt 3.85e-3)"
+    )
+    p.add_argument("--window", nargs=2, metavar=("START", "END"), help="fit window, s")
+    p.add_argument("--slope-tolerance", default="0.01", help="relative slope spread in a window")
+    p.add_argument("--wire-radius", help="wire radius, m (gives diffusivity and penetration depth)")
+    p.add_argument("--sample-radius", help="sample radius around the wire, m (finite-size check)")
+    p.add_argument("--plot", help="PNG path (default: DATA stem + '_thw.png' in the current dir)")
+    p.add_argument("--no-plot", action="store_true", help="do not write the plot")
+    p.add_argument("--out", help="also write the result JSON to this file")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+    s = sub.add_parser("thw-simulate", help=argparse.SUPPRESS, description="Simulate a record.")
+    s.add_argument("--k", required=True, help="medium conductivity, W/m K")
+    s.add_argument("--rho-c", required=True, help="medium volumetric heat capacity, J/m^3 K")
+    s.add_argument("--q-per-length", required=True, help="heating power per wire length, W/m")
+    s.add_argument("--radius", required=True, help="wire radius, m")
+    s.add_argument("--model", choices=("finite-wire", "line-source"), default="finite-wire")
+    s.add_argument("--wire-rho-c", default="2.85e6", help="wire rho c, J/m^3 K (Pt 2.85e6)")
+    s.add_argument("--wire-k", default="71.6", help="wire conductivity, W/m K (Pt 71.6)")
+    s.add_argument("--sample-radius", help="finite sample radius held at T0, m (default infinite)")
+    s.add_argument("--t-start", default="1e-2", help="first time, s")
+    s.add_argument("--t-end", default="30", help="last time, s")
+    s.add_argument("--points", default="200", help="number of log-spaced samples")
+    s.add_argument("--noise", default="0", help="Gaussian noise on dT, K")
+    s.add_argument("--seed", default="0", help="noise seed")
+    s.add_argument("--out", "-o", default="thw_simulated.csv", help="CSV to write")
+    s.set_defaults(func=run_simulate)
+
+
+def _opt(value: str | None, parse, name: str) -> float | None:
+    return None if value is None else parse(value, name)
+
+
+def run(args: argparse.Namespace) -> int:
+    from particlebed.hotwire.record import record_from_columns
+    from particlebed.hotwire.reduce import reduce_hot_wire
+    from particlebed.io.atomic import write_json
+    from particlebed.io.table import read_columns
+
+    window = None
+    if args.window:
+        window = (parse_time(args.window[0], "window"), parse_time(args.window[1], "window"))
+    rec = record_from_columns(
+        read_columns(args.data),
+        q_per_length_W_m=_opt(args.q_per_length, parse_number, "q_per_length"),
+        current_A=_opt(args.current, parse_number, "current"),
+        length_m=_opt(args.length, parse_length, "length"),
+        r0_ohm=_opt(args.r0, parse_number, "r0"),
+        tcr_1_K=parse_number(args.tcr, "tcr"),
+    )
+    result = reduce_hot_wire(
+        rec.time_s,
+        rec.temperature_rise_K,
+        rec.q_per_length_W_m,
+        window_s=window,
+        wire_radius_m=_opt(args.wire_radius, parse_length, "wire_radius"),
+        sample_radius_m=_opt(args.sample_radius, parse_length, "sample_radius"),
+        slope_tolerance=parse_number(args.slope_tolerance, "slope_tolerance"),
+    )
+    d = result.to_dict()
+    if not args.no_plot:
+        from particlebed.visuals.hotwire import plot_hot_wire
+
+        png = Path(args.plot) if args.plot else Path(Path(args.data).stem + "_thw.png")
+        d["plot"] = str(plot_hot_wire(rec.time_s, rec.temperature_rise_K, result, png))
+    if args.out:
+        write_json(args.out, d)
+    if args.json:
+        emit(d, True)
+    else:
+        short = {k: v for k, v in d.items() if k not in ("residuals_K", "warnings")}
+        emit(short, False, "Hot-wire reduction")
+        for w in result.warnings:
+            print(f"  note: {w}")
+    return 0
+
+
+def run_simulate(args: argparse.Namespace) -> int:
+    from particlebed.hotwire.simulate import simulate
+    from particlebed.io.table import write_columns
+
+    t0, t1 = parse_time(args.t_start, "t_start"), parse_time(args.t_end, "t_end")
+    n = parse_number(args.points, "points")
+    if not (0 < t0 < t1):
+        raise ParameterError("t_start/t_end", f"{t0:g}/{t1:g} s", "0 < t_start < t_end")
+    if not (10 <= n <= 1e6):
+        raise ParameterError("points", n, ">= 10 and <= 1e6")
+    wire = {}
+    if args.model == "finite-wire":
+        wire = dict(
+            wire_volumetric_heat_capacity_J_m3K=parse_number(args.wire_rho_c, "wire_rho_c"),
+            wire_conductivity_W_mK=parse_number(args.wire_k, "wire_k"),
+        )
+    sim = simulate(
+        np.geomspace(t0, t1, int(n)),
+        parse_number(args.k, "k"),
+        parse_number(args.rho_c, "rho_c"),
+        parse_number(args.q_per_length, "q_per_length"),
+        parse_length(args.radius, "radius"),
+        model=args.model,
+        sample_radius_m=_opt(args.sample_radius, parse_length, "sample_radius"),
+        noise_K=parse_number(args.noise, "noise"),
+        seed=int(parse_number(args.seed, "seed")),
+        **wire,
+    )
+    path = write_columns(
+        args.out, {"time_s": sim.time_s, "temperature_rise_K": sim.temperature_rise_K}
+    )
+    print(
+        f"wrote {path} ({sim.time_s.size} points, {sim.model}, k = {sim.conductivity_W_mK:g} W/m K)"
+    )
+    return 0

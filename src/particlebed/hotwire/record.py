@@ -1,0 +1,80 @@
+"""Turning a raw hot-wire record (time and temperature rise, resistance or voltage) into
+temperature rise and heating power per length."""
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from particlebed.errors import ParameterError, check_range
+
+SIGNALS = ("temperature_rise_K", "resistance_ohm", "voltage_V")
+
+
+@dataclass(frozen=True)
+class HotWireRecord:
+    """Time since switch-on, s; wire temperature rise, K; heating power per length, W/m."""
+
+    time_s: np.ndarray
+    temperature_rise_K: np.ndarray
+    q_per_length_W_m: float
+    source: str
+
+
+def record_from_columns(
+    columns: Mapping[str, np.ndarray],
+    q_per_length_W_m: float | None = None,
+    current_A: float | None = None,
+    length_m: float | None = None,
+    r0_ohm: float | None = None,
+    tcr_1_K: float = 3.85e-3,
+) -> HotWireRecord:
+    """Build a :class:`HotWireRecord` from CSV columns.
+
+    Columns: ``time_s`` plus one of ``temperature_rise_K``, ``resistance_ohm`` or ``voltage_V``.
+    Resistance is converted with the wire's linear calibration R = R0 (1 + tcr dT) (platinum:
+    tcr = 3.85e-3 1/K); voltage is first divided by the current. The heat rate is
+    ``q_per_length_W_m`` if given, else q' = I^2 R0 / L (paper Eq. 1, R at the measurement
+    temperature). R0 defaults to the first resistance sample when not given.
+    """
+    if "time_s" not in columns:
+        raise ParameterError("data", ", ".join(columns) or "no columns", "a column time_s")
+    found = [c for c in SIGNALS if c in columns]
+    if not found:
+        raise ParameterError("data", ", ".join(columns), "a column " + " or ".join(SIGNALS))
+    if current_A is not None:
+        check_range("current", current_A, 0, None, low_inclusive=False, unit=" A")
+    if length_m is not None:
+        check_range("length", length_m, 0, None, low_inclusive=False, unit=" m")
+    if r0_ohm is not None:
+        check_range("r0", r0_ohm, 0, None, low_inclusive=False, unit=" ohm")
+    check_range("tcr", tcr_1_K, 0, None, low_inclusive=False, unit=" 1/K")
+    t = np.asarray(columns["time_s"], float)
+    signal = found[0]
+    r0 = r0_ohm
+    if signal == "temperature_rise_K":
+        dT = np.asarray(columns[signal], float)
+    else:
+        if signal == "voltage_V":
+            if current_A is None:
+                raise ParameterError(
+                    "current", "missing", "> 0 A (needed to turn voltage_V into R)"
+                )
+            resistance = np.asarray(columns[signal], float) / current_A
+        else:
+            resistance = np.asarray(columns[signal], float)
+        if r0 is None:
+            r0 = float(resistance[0])
+        dT = (resistance / r0 - 1.0) / tcr_1_K
+    if q_per_length_W_m is not None:
+        q = check_range("q_per_length", q_per_length_W_m, 0, None, low_inclusive=False)
+    else:
+        missing = [
+            n for n, v in (("current", current_A), ("length", length_m), ("r0", r0)) if v is None
+        ]
+        if missing:
+            raise ParameterError(
+                ", ".join(missing), "missing", "given (or --q-per-length) to compute q' = I^2 R / L"
+            )
+        q = current_A**2 * r0 / length_m
+    return HotWireRecord(t, dT, float(q), signal)

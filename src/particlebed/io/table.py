@@ -1,0 +1,49 @@
+"""Plain CSV tables with a header row: read into named float columns, write atomically."""
+
+import csv
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from particlebed.errors import ParameterError
+from particlebed.io.atomic import atomic_path
+
+
+def read_columns(path: str | Path) -> dict[str, np.ndarray]:
+    """Read a CSV file with a header into ``{column: float array}``.
+
+    Lines starting with ``#`` are comments. Raises :class:`ParameterError` for a missing file,
+    an empty file or non-numeric cells.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError("data", str(path), "an existing CSV file")
+    with p.open(newline="") as fh:
+        rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
+    if not rows:
+        raise ParameterError("data", str(path), "a CSV file with a header row")
+    header = [h.strip() for h in rows[0]]
+    cols: dict[str, list[float]] = {h: [] for h in header}
+    for n, row in enumerate(rows[1:], start=2):
+        if len(row) != len(header):
+            raise ParameterError(
+                f"{p.name} line {n}", f"{len(row)} cells", f"{len(header)} cells as in the header"
+            )
+        for h, cell in zip(header, row, strict=True):
+            try:
+                cols[h].append(float(cell))
+            except ValueError:
+                raise ParameterError(f"{p.name} line {n}, column {h}", cell, "a number") from None
+    return {h: np.asarray(v, float) for h, v in cols.items()}
+
+
+def write_columns(
+    path: str | Path, columns: Mapping[str, Sequence[float]], fmt: str = "%.9g"
+) -> Path:
+    """Write equal-length columns as CSV with a header, atomically."""
+    names = list(columns)
+    data = np.column_stack([np.asarray(columns[n], float) for n in names])
+    with atomic_path(path) as tmp:
+        np.savetxt(tmp, data, delimiter=",", header=",".join(names), comments="", fmt=fmt)
+    return Path(path)

@@ -1,0 +1,1 @@
+"""Plots (matplotlib is imported only here, with the non-interactive Agg backend)."""

@@ -1,0 +1,178 @@
+"""Hot-wire reduction and forward model against closed-form solutions."""
+
+import json
+from math import pi
+
+import numpy as np
+import pytest
+
+from particlebed.cli.main import main
+from particlebed.errors import ParameterError
+from particlebed.hotwire import reduce_hot_wire
+from particlebed.hotwire.simulate import finite_wire_rise, line_source_rise, simulate
+
+GAMMA_E = 0.5772156649015329
+K, RHO_C, Q, A = 0.1, 1.2e6, 0.5, 38e-6  # silica bed in N2, 76 um Pt wire
+T = np.geomspace(1e-2, 30.0, 200)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_line_source_with_noise_recovers_k(seed):
+    """Long-time line source dT = q'/(4 pi k)[ln(4 kappa t/r^2) - gamma_E] (Carslaw & Jaeger)
+    plus 2 mK noise: k within 1 %."""
+    kappa = K / RHO_C
+    dT = Q / (4 * pi * K) * (np.log(4 * kappa * T / A**2) - GAMMA_E)
+    dT += np.random.default_rng(seed).normal(0, 2e-3, T.size)
+    r = reduce_hot_wire(T, dT, Q, wire_radius_m=A)
+    assert r.k_W_mK == pytest.approx(K, rel=0.01)
+    assert r.diffusivity_m2_s == pytest.approx(kappa, rel=0.05)
+    assert r.r2 > 0.999
+    assert abs(r.k_W_mK - K) < 4 * r.k_std_W_mK + 1e-4 * K
+
+
+def test_exact_e1_line_source():
+    dT = line_source_rise(T, K, RHO_C, Q, A)
+    assert reduce_hot_wire(T, dT, Q).k_W_mK == pytest.approx(K, rel=0.005)
+
+
+def test_finite_wire_matches_disk_average_line_source():
+    """A uniformly heated cylinder of the medium's own properties: its mean temperature is the
+    disk average of line sources, q'/(4 pi k)[ln(4 kappa t/a^2) - gamma_E + 1/2] at long times
+    (mean of ln |x - y| over a disk of radius a is ln a - 1/4)."""
+    t = np.geomspace(3.0, 30.0, 20)
+    dT = finite_wire_rise(t, K, RHO_C, Q, A, RHO_C, K)
+    exact = Q / (4 * pi * K) * (np.log(4 * K / RHO_C * t / A**2) - GAMMA_E + 0.5)
+    np.testing.assert_allclose(dT, exact, rtol=3e-3)
+
+
+@pytest.mark.parametrize("noise", [0.0, 2e-3])
+def test_finite_wire_heat_capacity_within_2_percent(noise):
+    """A Pt wire's heat capacity bends the early record; the window choice excludes it."""
+    sim = simulate(T, K, RHO_C, Q, A, noise_K=noise, seed=5)
+    r = reduce_hot_wire(sim.time_s, sim.temperature_rise_K, Q)
+    assert r.k_W_mK == pytest.approx(K, rel=0.02)
+    assert r.window_s[0] > 0.3  # the early part (slope overshoot) is excluded
+    # the early window is visibly wrong, so the window choice matters
+    early = reduce_hot_wire(sim.time_s, sim.temperature_rise_K, Q, window_s=(0.1, 1.0))
+    assert abs(early.k_W_mK / K - 1) > 0.03
+
+
+def test_small_sample_is_detected():
+    """Sample of 1.5 mm radius held at T0: the slope falls late; this is reported."""
+    sim = simulate(T, K, RHO_C, Q, A, sample_radius_m=1.5e-3)
+    r = reduce_hot_wire(sim.time_s, sim.temperature_rise_K, Q, wire_radius_m=A)
+    assert r.finite_sample_suspected
+    assert any("finite sample" in w for w in r.warnings)
+    assert r.window_s[1] < 10.0
+    # a user window reaching into the boundary-affected part is flagged too
+    u = reduce_hot_wire(sim.time_s, sim.temperature_rise_K, Q, window_s=(1.0, 30.0))
+    assert u.finite_sample_suspected
+    # and so is a window whose heat penetration exceeds the given sample radius
+    p = reduce_hot_wire(
+        sim.time_s, sim.temperature_rise_K, Q, (1.0, 30.0), wire_radius_m=A, sample_radius_m=1.5e-3
+    )
+    assert any("too small" in w for w in p.warnings)
+
+
+def test_large_sample_is_not_flagged():
+    sim = simulate(T, K, RHO_C, Q, A, sample_radius_m=50e-3)
+    assert not reduce_hot_wire(sim.time_s, sim.temperature_rise_K, Q).finite_sample_suspected
+
+
+@pytest.mark.parametrize(
+    "t, y, word",
+    [
+        (np.arange(1, 6.0), np.arange(5.0), "at least 10"),
+        (np.r_[1.0, 3.0, 2.0, np.arange(4, 15.0)], np.arange(14.0), "increasing"),
+    ],
+)
+def test_bad_records(t, y, word):
+    with pytest.raises(ParameterError, match=word):
+        reduce_hot_wire(t, y, 1.0)
+
+
+def test_cli_simulate_and_reduce(tmp_path, capsys):
+    csv = tmp_path / "bed.csv"
+    assert (
+        main(
+            [
+                "thw",
+                "simulate",
+                "--k",
+                "0.1",
+                "--rho-c",
+                "1.2e6",
+                "--q-per-length",
+                "0.5",
+                "--radius",
+                "38e-6",
+                "--noise",
+                "0.002",
+                "--out",
+                str(csv),
+            ]
+        )
+        == 0
+    )
+    capsys.readouterr()
+    png = tmp_path / "fit.png"
+    assert main(["thw", str(csv), "--q-per-length", "0.5", "--plot", str(png), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert {"k_W_mK", "k_std_W_mK", "window_s", "r2"} <= set(d)
+    assert d["k_W_mK"] == pytest.approx(0.1, rel=0.01)
+    assert len(d["window_s"]) == 2 and png.stat().st_size > 10_000
+
+
+def test_cli_resistance_record(tmp_path, capsys):
+    """Wire resistance R = R0 (1 + tcr dT) and q' = I^2 R0 / L."""
+    r0, tcr, current, length = 2.0, 3.85e-3, 0.35, 0.1
+    q = current**2 * r0 / length
+    dT = line_source_rise(T, K, RHO_C, q, A)
+    csv = tmp_path / "r.csv"
+    csv.write_text(
+        "time_s,resistance_ohm\n"
+        + "".join(f"{a},{r0 * (1 + tcr * b)}\n" for a, b in zip(T, dT, strict=True))
+    )
+    assert (
+        main(
+            [
+                "thw",
+                str(csv),
+                "--current",
+                str(current),
+                "--length",
+                str(length),
+                "--r0",
+                str(r0),
+                "--no-plot",
+                "--json",
+            ]
+        )
+        == 0
+    )
+    assert json.loads(capsys.readouterr().out)["k_W_mK"] == pytest.approx(K, rel=0.005)
+
+
+@pytest.mark.parametrize(
+    "content, extra, word",
+    [
+        ("time_s,foo\n" + "".join(f"{i},{i}\n" for i in range(1, 20)), [], "temperature_rise_K"),
+        ("time_s,temperature_rise_K\n1,1\n2,2\n3,3\n", ["--q-per-length", "1"], "at least 10"),
+        (
+            "time_s,temperature_rise_K\n" + "".join(f"{20 - i},{i}\n" for i in range(1, 20)),
+            ["--q-per-length", "1"],
+            "increasing",
+        ),
+        (
+            "time_s,voltage_V\n" + "".join(f"{i},{i}\n" for i in range(1, 20)),
+            ["--current", "-0.2", "--length", "0.1"],
+            "current",
+        ),
+    ],
+)
+def test_cli_bad_files_exit_2(tmp_path, capsys, content, extra, word):
+    csv = tmp_path / "bad.csv"
+    csv.write_text(content)
+    assert main(["thw", str(csv), "--no-plot", *extra]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and word in err
