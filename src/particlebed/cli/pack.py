@@ -1,0 +1,105 @@
+"""`particlebed pack` (pour a bed) and `particlebed analyze` (structure of a packing file)."""
+
+import argparse
+from pathlib import Path
+
+from particlebed.cli.common import emit
+from particlebed.config import build_section, load_toml
+
+SHOWN = ("n_particles", "bulk_packing_density", "bed_packing_density", "coordination_number",
+         "free_surface_m", "settled", "wall_time_s", "particle_steps_per_s")  # fmt: skip
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("pack", help="pour spheres into a box with the DEM (paper setup)")
+    p.add_argument("--diameter", "-D", help="mean particle diameter, m (e.g. 330e-6, 23um)")
+    p.add_argument("--config", help="TOML file with a [dem] section; options override it")
+    p.add_argument("--box", nargs=3, metavar=("LX", "LY", "LZ"), help="box in diameters")
+    p.add_argument("--particles", "-N", help="number of particles (default 4500)")
+    p.add_argument("--seed", help="random seed")
+    p.add_argument("--softening", help="E_dem = E / softening (default 1000)")
+    p.add_argument("--diameter-std", help="standard deviation of the diameter, m")
+    p.add_argument("--insertion", choices=("stream", "cloud"), help="insertion mode")
+    p.add_argument("--cohesion-a", help="k_c = a D^-b: a (default 0.25)")
+    p.add_argument("--cohesion-b", help="k_c = a D^-b: b (default 2)")
+    p.add_argument("--cohesion-rule", choices=("energy", "force", "overlap", "none"))
+    p.add_argument("--shake-cycles", help="vertical shaking cycles after settling (default 0)")
+    p.add_argument("--solid", help="material name or TOML file (default silica)")
+    p.add_argument("--engine", choices=("numba", "liggghts"), default="numba")
+    p.add_argument("--out", help="output folder (default pack_<D>um)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+    a = sub.add_parser("analyze", help="structure of a packing file (CSV or LIGGGHTS dump)")
+    a.add_argument("packing", help="packing.csv or a LIGGGHTS dump")
+    a.add_argument("--wall-margin", default="2", help="bulk region margin to walls, D")
+    a.add_argument("--top-margin", default="2", help="bulk region margin below the surface, D")
+    a.add_argument("--bin", default="0.1", help="profile bin width, D")
+    a.add_argument("--plot", help="write the density profiles to this PNG")
+    a.add_argument("--json", action="store_true", help="print one JSON object")
+    a.set_defaults(func=run_analyze)
+
+
+def packing_config(args: argparse.Namespace):
+    from particlebed.dem import PackingConfig
+
+    toml = load_toml(args.config).get("dem", {}) if args.config else {}
+    return build_section(
+        PackingConfig,
+        toml,
+        {
+            "diameter_m": args.diameter,
+            "box_D": args.box,
+            "n_particles": args.particles,
+            "seed": args.seed,
+            "softening": args.softening,
+            "diameter_std_m": args.diameter_std,
+            "insertion": args.insertion,
+            "cohesion_a": args.cohesion_a,
+            "cohesion_b": args.cohesion_b,
+            "cohesion_rule": args.cohesion_rule,
+            "shake_cycles": args.shake_cycles,
+        },
+        "dem",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from particlebed.physics.solid import load_material
+
+    cfg = packing_config(args)
+    mat = load_material(args.solid or "silica")
+    out = Path(args.out or f"pack_{cfg.diameter_m * 1e6:.0f}um")
+    if args.engine == "liggghts":
+        from particlebed.dem.liggghts import make_packing_liggghts as make
+    else:
+        from particlebed.packing import make_packing as make
+    result, report = make(cfg, out, mat, progress=False if args.no_progress else None)
+    d = {**report.to_dict(), **result.to_dict()}
+    if args.json:
+        emit(d, True)
+    else:
+        emit({k: d[k] for k in SHOWN if k in d}, False, f"Packing written to {out}/")
+    return 0
+
+
+def run_analyze(args: argparse.Namespace) -> int:
+    from particlebed.io.packing import read_packing
+    from particlebed.structure import analyze_packing
+    from particlebed.units import parse_number
+
+    packing = read_packing(args.packing)
+    report = analyze_packing(
+        packing,
+        wall_margin_D=parse_number(args.wall_margin, "wall_margin"),
+        top_margin_D=parse_number(args.top_margin, "top_margin"),
+        bin_D=parse_number(args.bin, "bin"),
+    )
+    if args.plot:
+        from particlebed.visuals.structure import plot_profiles
+
+        plot_profiles(report, args.plot)
+    d = report.to_dict()
+    emit(d if args.json else {k: d[k] for k in SHOWN if k in d}, args.json, "Structure")
+    return 0

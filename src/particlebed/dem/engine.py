@@ -1,0 +1,416 @@
+"""Pouring a bed: insertion, time integration, settling, optional shaking, restart files."""
+
+import json
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from math import pi, sqrt
+from pathlib import Path
+
+import numpy as np
+
+from particlebed.dem import contact_hertz_sjkr, kernels
+from particlebed.dem.config import PackingConfig
+from particlebed.dem.insertion import draw_diameters, place_without_overlap
+from particlebed.dem.neighbors import build_half_list, carry_history, chunk_bounds
+from particlebed.dem.scaling import cohesion_energy_density, rayleigh_time
+from particlebed.errors import ParameterError
+from particlebed.physics.solid import SolidMaterial, silica
+
+
+@dataclass(frozen=True)
+class Packing:
+    """Spheres in a box: centres and radii, m; box edges (Lx, Ly, Lz), m, walls at x, y = 0, L
+    and z = 0."""
+
+    positions_m: np.ndarray
+    radii_m: np.ndarray
+    box_m: tuple[float, float, float]
+
+    @property
+    def n_particles(self) -> int:
+        return int(self.radii_m.size)
+
+    @property
+    def mean_diameter_m(self) -> float:
+        return float(2 * self.radii_m.mean())
+
+
+@dataclass(frozen=True)
+class PourResult:
+    """A finished pour and how it went."""
+
+    packing: Packing
+    settled: bool
+    steps: int
+    simulated_time_s: float
+    wall_time_s: float
+    particle_steps_per_s: float
+    dt_s: float
+    rayleigh_time_s: float
+    youngs_modulus_dem_Pa: float
+    cohesion_energy_density_J_m3: float
+    kinetic_energy_ratio: float
+    max_speed_m_s: float
+    n_lost: int
+    timings_s: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d.pop("packing")
+        return d
+
+
+class PourSimulation:
+    """A DEM pour of ``config`` with ``material`` (defaults: the paper's silica).
+
+    Use :meth:`run`; or call :func:`pour`. State lives in numpy arrays sized for all particles;
+    the first ``n`` are in the box.
+    """
+
+    def __init__(
+        self,
+        config: PackingConfig,
+        material: SolidMaterial | None = None,
+        contact_law=contact_hertz_sjkr,
+        dt_s: float | None = None,
+    ) -> None:
+        self.config = c = config
+        self.material = m = material if material is not None else silica()
+        self.law = contact_law
+        self.rng = np.random.default_rng(c.seed)
+        d_mean = c.diameter_m
+        n_total = c.n_particles
+        self.diameters = draw_diameters(self.rng, n_total, d_mean, c.diameter_std_m)
+        self.radius = 0.5 * self.diameters
+        self.mass = m.density_kg_m3 * pi / 6 * self.diameters**3
+        self.inertia = 0.4 * self.mass * self.radius**2
+        self.box = np.array([c.box_D[0] * d_mean, c.box_D[1] * d_mean, c.box_D[2] * d_mean])
+        self.e_dem = m.youngs_modulus_Pa / c.softening
+        self.t_rayleigh = rayleigh_time(
+            float(self.radius.min()), m.density_kg_m3, self.e_dem, m.poisson_ratio
+        )
+        dt_max = c.dt_fraction * self.t_rayleigh
+        if dt_s is not None and dt_s > dt_max:
+            raise ParameterError(
+                "dt", f"{dt_s:g} s", f"<= {dt_max:.3g} s ({c.dt_fraction:g} of the Rayleigh time)"
+            )
+        self.dt = dt_s if dt_s is not None else dt_max
+        self.kc = cohesion_energy_density(
+            d_mean, c.cohesion_a, c.cohesion_b, c.softening, c.cohesion_rule
+        )
+        args = (self.e_dem, m.poisson_ratio, m.restitution, m.friction)
+        self.p = contact_law.parameters(*args, self.kc)
+        self.p_wall = contact_law.parameters(*args, self.kc if c.wall_cohesion else 0.0)
+        self.x = np.zeros((n_total, 3))
+        self.v = np.zeros((n_total, 3))
+        self.w = np.zeros((n_total, 3))
+        self.whist = np.zeros((n_total, kernels.N_WALLS, 3))
+        self.n = 0
+        self.t = 0.0
+        self.step = 0
+        self.z_bottom = 0.0
+        self.v_wall = 0.0
+        self.phase = "fill"
+        self.next_insert_t = 0.0
+        self.last_insert_t = 0.0
+        self.settle_chunks = 0
+        self.shake_start_t = None
+        self.n_threads = max(1, _num_threads())
+        self.fbuf = np.zeros((self.n_threads, n_total, 3))
+        self.tbuf = np.zeros((self.n_threads, n_total, 3))
+        self.start = np.zeros(1, np.int64)
+        self.nbr = np.zeros(0, np.int64)
+        self.hist = np.zeros((0, 3))
+        self.x_ref = np.zeros((n_total, 3))
+        self.bounds = np.zeros(self.n_threads + 1, np.int64)
+        self.rebuilds = 0
+        self.timings = {"insert": 0.0, "lists": 0.0, "steps": 0.0}
+        self.restart_every_s = 300.0
+
+    # ------------------------------------------------------------------ helpers
+    @property
+    def skin(self) -> float:
+        return self.config.skin_D * self.config.diameter_m
+
+    @property
+    def chunk_time(self) -> float:
+        """Settling check interval 2 sqrt(D/g), s (as in the LIGGGHTS deck)."""
+        return 2.0 * sqrt(self.config.diameter_m / max(self.config.gravity_m_s2, 1e-12))
+
+    def _rebuild(self) -> None:
+        t0 = time.perf_counter()
+        lo = np.array([0.0, 0.0, min(self.z_bottom, 0.0) - self.config.diameter_m])
+        hi = np.array([self.box[0], self.box[1], max(self.box[2], self.x[: self.n, 2].max())])
+        hi[2] += self.config.diameter_m
+        start, nbr = build_half_list(self.x, self.radius, self.n, self.skin, lo, hi)
+        n_old = self.start.size - 1
+        self.hist = carry_history(self.start, self.nbr, self.hist, start, nbr, n_old)
+        self.start, self.nbr = start, nbr
+        self.bounds = chunk_bounds(start, self.n_threads)
+        self.x_ref[: self.n] = self.x[: self.n]
+        self.rebuilds += 1
+        self.timings["lists"] += time.perf_counter() - t0
+
+    def _insert_batch(self) -> int:
+        """Insert the next batch of the stream (or the whole cloud); returns how many."""
+        t0 = time.perf_counter()
+        c = self.config
+        d = c.diameter_m
+        remaining = c.n_particles - self.n
+        vp = pi / 6 * np.mean(self.diameters**3)
+        if c.insertion == "stream":
+            ext = 2.0 * d
+            count = int(round(c.inflow_fraction * self.box[0] * self.box[1] * ext / vp))
+            lo = np.array([0.0, 0.0, c.box_D[2] * d])
+            hi = np.array([self.box[0], self.box[1], c.box_D[2] * d + ext])
+            attempts = 200
+        else:
+            height = remaining * vp / (0.25 * self.box[0] * self.box[1])
+            count = remaining
+            lo = np.zeros(3)
+            hi = np.array([self.box[0], self.box[1], max(height, 2 * d)])
+            attempts = 2000
+        count = max(1, min(count, remaining))
+        new_r = self.radius[self.n : self.n + count].copy()
+        u = self.rng.random((count, attempts, 3))
+        pos, placed = place_without_overlap(self.x, self.radius, self.n, new_r, lo, hi, u, attempts)
+        sl = slice(self.n, self.n + placed)
+        # keep sizes consistent with the compacted radii of the placed spheres
+        self.radius[sl] = new_r[:placed]
+        self.diameters[sl] = 2 * new_r[:placed]
+        self.mass[sl] = self.material.density_kg_m3 * pi / 6 * self.diameters[sl] ** 3
+        self.inertia[sl] = 0.4 * self.mass[sl] * self.radius[sl] ** 2
+        self.x[sl] = pos
+        self.v[sl] = 0.0
+        if c.insertion == "stream":
+            self.v[sl, 2] = -c.inflow_speed_m_s
+        self.w[sl] = 0.0
+        self.whist[sl] = 0.0
+        self.n += placed
+        self.timings["insert"] += time.perf_counter() - t0
+        self._rebuild()
+        return placed
+
+    def _forces(self) -> None:
+        kernels.compute_forces(
+            self.x, self.v, self.w, self.radius, self.mass, self.n, self.start, self.nbr,
+            self.hist, self.bounds, self.fbuf, self.tbuf, self.law.law, self.p, self.p_wall,
+            self.box, self.z_bottom, self.v_wall, self.whist, self.dt, self.config.rolling_friction,
+        )  # fmt: skip
+
+    def _steps(self, n_steps: int) -> None:
+        """Advance ``n_steps`` velocity-Verlet steps (the list is rebuilt when needed)."""
+        t0 = time.perf_counter()
+        half = 0.5 * self.dt
+        g = self.config.gravity_m_s2
+        shaking = self.shake_start_t is not None
+        c = self.config
+        if shaking:
+            amp = c.shake_amplitude_D * c.diameter_m
+            omega = sqrt(c.shake_acceleration_g * 9.81 / amp)
+        for _ in range(n_steps):
+            kernels.kick(self.v, self.w, self.fbuf, self.tbuf, self.mass, self.inertia, self.n,
+                         half, g)  # fmt: skip
+            dmax = kernels.drift(self.x, self.v, self.n, self.dt, self.x_ref)
+            self.t += self.dt
+            self.step += 1
+            if shaking:
+                ph = omega * (self.t - self.shake_start_t)
+                self.z_bottom = amp * np.sin(ph)
+                self.v_wall = amp * omega * np.cos(ph)
+            if dmax > 0.5 * self.skin:
+                self._rebuild()
+            self._forces()
+            kernels.kick(self.v, self.w, self.fbuf, self.tbuf, self.mass, self.inertia, self.n,
+                         half, g)  # fmt: skip
+        self.timings["steps"] += time.perf_counter() - t0
+
+    def energy_ratio(self) -> tuple[float, float]:
+        """KE / (N m g D) and the largest speed."""
+        if self.n == 0:
+            return 0.0, 0.0
+        e, vmax = kernels.kinetic_energy(self.v, self.w, self.mass, self.inertia, self.n)
+        m_mean = float(self.mass[: self.n].mean())
+        return e / (self.n * m_mean * 9.81 * self.config.diameter_m), vmax
+
+    def place(
+        self,
+        positions_m: np.ndarray,
+        velocities_m_s: np.ndarray | None = None,
+        angular_velocities_rad_s: np.ndarray | None = None,
+    ) -> None:
+        """Put the first len(positions) particles at given positions (for custom set-ups and
+        tests); forces are evaluated so that :meth:`advance` can start."""
+        k = len(positions_m)
+        self.n = k
+        self.x[:k] = positions_m
+        self.v[:k] = 0.0 if velocities_m_s is None else velocities_m_s
+        self.w[:k] = 0.0 if angular_velocities_rad_s is None else angular_velocities_rad_s
+        self.phase = "settle"
+        self._rebuild()
+        self._forces()
+
+    def advance(self, n_steps: int) -> None:
+        """Advance ``n_steps`` time steps with the current particles (no insertion)."""
+        self._steps(n_steps)
+
+    # ------------------------------------------------------------------ restart
+    _ARRAYS = ("x", "v", "w", "whist", "radius", "diameters", "mass", "inertia", "start", "nbr",
+               "hist", "x_ref", "bounds", "fbuf", "tbuf")  # fmt: skip
+    _SCALARS = ("n", "t", "step", "z_bottom", "v_wall", "phase", "next_insert_t", "last_insert_t",
+                "settle_chunks", "shake_start_t", "rebuilds")  # fmt: skip
+
+    def _fingerprint(self) -> str:
+        return json.dumps({"config": asdict(self.config), "material": asdict(self.material)},
+                          sort_keys=True, default=str)  # fmt: skip
+
+    def save_restart(self, path: str | Path) -> None:
+        """Write the full state atomically (a killed run resumes from it)."""
+        from particlebed.io.atomic import atomic_path
+
+        meta = {k: getattr(self, k) for k in self._SCALARS}
+        meta["rng"] = self.rng.bit_generator.state
+        meta["fingerprint"] = self._fingerprint()
+        meta["n_threads"] = self.n_threads
+        with atomic_path(path) as tmp:
+            with open(tmp, "wb") as fh:
+                np.savez(fh, meta=json.dumps(meta, default=str),
+                         **{k: getattr(self, k) for k in self._ARRAYS})  # fmt: skip
+
+    def load_restart(self, path: str | Path) -> bool:
+        """Resume from ``path`` if it exists and belongs to the same setup; True if resumed."""
+        p = Path(path)
+        if not p.is_file():
+            return False
+        with np.load(p, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta"]))
+            if meta["fingerprint"] != self._fingerprint():
+                raise ParameterError("restart", str(p), "a restart file of the same configuration")
+            for k in self._ARRAYS:
+                setattr(self, k, np.array(z[k]))
+        for k in self._SCALARS:
+            setattr(self, k, meta[k])
+        self.rng.bit_generator.state = meta["rng"]
+        if meta["n_threads"] != self.n_threads:
+            self.fbuf = np.zeros((self.n_threads, self.x.shape[0], 3))
+            self.tbuf = np.zeros((self.n_threads, self.x.shape[0], 3))
+            self.bounds = chunk_bounds(self.start, self.n_threads)
+            self._forces()
+        return True
+
+    # ------------------------------------------------------------------ run
+    def run(
+        self, progress: bool | None = None, restart_path: str | Path | None = None
+    ) -> PourResult:
+        """Fill, settle, optionally shake and settle again. Returns a :class:`PourResult`."""
+        from tqdm import tqdm
+
+        c = self.config
+        if restart_path is not None and self.load_restart(restart_path):
+            print(f"resumed from {restart_path} at t = {self.t:.4g} s", file=sys.stderr)
+        wall0 = time.perf_counter()
+        last_save = wall0
+        show = sys.stderr.isatty() if progress is None else progress
+        bar = tqdm(total=c.n_particles, initial=self.n, desc="pour", unit="particles",
+                   disable=not show, file=sys.stderr)  # fmt: skip
+        d = c.diameter_m
+        z_ins = c.box_D[2] * d
+        v0 = c.inflow_speed_m_s
+        g = c.gravity_m_s2
+        t_fall = (-v0 + sqrt(v0 * v0 + 2 * g * z_ins)) / g if g > 0 else z_ins / max(v0, 1e-9)
+        period = 2.0 * d / max(v0, 1e-12)  # stream: one batch per extrusion length
+        chunk_steps = max(1, int(np.ceil(self.chunk_time / self.dt)))
+        settled = False
+        step0 = self.step
+        while True:
+            if self.phase == "fill":
+                if self.n < c.n_particles and self.t >= self.next_insert_t:
+                    added = self._insert_batch()
+                    bar.update(added)
+                    self.last_insert_t = self.t
+                    self.next_insert_t = self.t + period
+                    if c.insertion == "cloud" and self.n < c.n_particles:
+                        raise ParameterError(
+                            "n_particles", c.n_particles, f"<= {self.n} (the cloud box is full)"
+                        )
+                until = self.next_insert_t if self.n < c.n_particles else self.t + t_fall
+                n_steps = max(1, int(np.ceil((until - self.t) / self.dt)))
+                self._steps(min(n_steps, chunk_steps))
+                if self.n >= c.n_particles and self.t >= self.last_insert_t + t_fall:
+                    self.phase = "settle"
+            elif self.phase in ("settle", "resettle"):
+                self._steps(chunk_steps)
+                self.settle_chunks += 1
+                ke, vmax = self.energy_ratio()
+                bar.set_postfix_str(f"{self.phase} KE/(Nmgd)={ke:.2e}")
+                ok = ke < c.ke_tolerance and (
+                    c.speed_tolerance_m_s is None or vmax < c.speed_tolerance_m_s
+                )
+                if ok or self.settle_chunks >= c.max_settle_chunks:
+                    settled = ok
+                    if self.phase == "settle" and c.shake_cycles > 0:
+                        self.phase, self.shake_start_t, self.settle_chunks = "shake", self.t, 0
+                    else:
+                        break
+            elif self.phase == "shake":
+                amp = c.shake_amplitude_D * d
+                omega = sqrt(c.shake_acceleration_g * 9.81 / amp)
+                end = self.shake_start_t + c.shake_cycles * 2 * pi / omega
+                self._steps(min(chunk_steps, max(1, int(np.ceil((end - self.t) / self.dt)))))
+                if self.t >= end:
+                    self.shake_start_t = None
+                    self.z_bottom, self.v_wall = 0.0, 0.0
+                    self.phase = "resettle"
+            if c.max_time_s is not None and self.t >= c.max_time_s:
+                break
+            now = time.perf_counter()
+            if restart_path is not None and now - last_save > self.restart_every_s:
+                self.save_restart(restart_path)
+                last_save = now
+        bar.close()
+        wall = time.perf_counter() - wall0
+        ke, vmax = self.energy_ratio()
+        inside = (
+            (self.x[: self.n, 2] > -d)
+            & (self.x[: self.n, 0] > -d)
+            & (self.x[: self.n, 0] < self.box[0] + d)
+            & (self.x[: self.n, 1] > -d)
+            & (self.x[: self.n, 1] < self.box[1] + d)
+        )
+        packing = Packing(
+            self.x[: self.n][inside].copy(), self.radius[: self.n][inside].copy(), tuple(self.box)
+        )
+        steps = self.step - step0
+        return PourResult(
+            packing=packing,
+            settled=bool(settled),
+            steps=int(self.step),
+            simulated_time_s=float(self.t),
+            wall_time_s=wall,
+            particle_steps_per_s=float(steps * self.n / wall) if wall > 0 else 0.0,
+            dt_s=self.dt,
+            rayleigh_time_s=self.t_rayleigh,
+            youngs_modulus_dem_Pa=self.e_dem,
+            cohesion_energy_density_J_m3=self.kc,
+            kinetic_energy_ratio=float(ke),
+            max_speed_m_s=float(vmax),
+            n_lost=int((~inside).sum()),
+            timings_s=dict(self.timings, rebuilds=self.rebuilds),
+        )
+
+
+def _num_threads() -> int:
+    import numba
+
+    return numba.get_num_threads()
+
+
+def pour(
+    config: PackingConfig,
+    material: SolidMaterial | None = None,
+    progress: bool | None = None,
+    restart_path: str | Path | None = None,
+) -> PourResult:
+    """Pour a bed as configured (paper section II.B); see :class:`PourSimulation`."""
+    return PourSimulation(config, material).run(progress=progress, restart_path=restart_path)

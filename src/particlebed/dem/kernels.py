@@ -1,0 +1,246 @@
+"""Force evaluation and velocity-Verlet integration (numba, parallel over list chunks).
+
+Each thread owns one chunk of the half neighbour list and its own force and torque buffers;
+the integrator sums the buffers. Walls are the planes x = 0, x = Lx, y = 0, y = Ly, z = z0
+(bottom), all moving with the same vertical velocity when the box is shaken.
+"""
+
+from math import pi, sqrt
+
+from numba import njit, prange
+
+from particlebed.dem._numba import JIT
+
+N_WALLS = 5
+
+
+@njit(parallel=True, **JIT)
+def compute_forces(
+    x,
+    v,
+    w,
+    radius,
+    mass,
+    n,
+    start,
+    nbr,
+    hist,
+    bounds,
+    fbuf,
+    tbuf,
+    law,
+    p,
+    p_wall,
+    box,
+    z_bottom,
+    v_wall_z,
+    whist,
+    dt,
+    rolling,
+):
+    """Accumulate contact forces and torques of the first ``n`` particles into the buffers.
+
+    ``hist`` (pairs x 3) and ``whist`` (n x 5 x 3) hold the tangential shear displacements and
+    are updated in place; they are zeroed when a contact opens.
+    """
+    n_chunks = bounds.size - 1
+    for c in prange(n_chunks):
+        fb = fbuf[c]
+        tb = tbuf[c]
+        for i in range(n):
+            for d in range(3):
+                fb[i, d] = 0.0
+                tb[i, d] = 0.0
+        for i in range(bounds[c], bounds[c + 1]):
+            ri = radius[i]
+            for s in range(start[i], start[i + 1]):
+                j = nbr[s]
+                rx = x[i, 0] - x[j, 0]
+                ry = x[i, 1] - x[j, 1]
+                rz = x[i, 2] - x[j, 2]
+                rsum = ri + radius[j]
+                r2 = rx * rx + ry * ry + rz * rz
+                if r2 >= rsum * rsum:
+                    hist[s, 0] = 0.0
+                    hist[s, 1] = 0.0
+                    hist[s, 2] = 0.0
+                    continue
+                r = sqrt(r2)
+                rj = radius[j]
+                nx, ny, nz = rx / r, ry / r, rz / r
+                delta = rsum - r
+                reff = ri * rj / rsum
+                meff = mass[i] * mass[j] / (mass[i] + mass[j])
+                # SJKR: area of the circle where the two spheres intersect
+                area = (
+                    -pi / 4.0 * (r - ri - rj) * (r + ri - rj) * (r - ri + rj) * (r + ri + rj) / r2
+                )
+                vx = v[i, 0] - v[j, 0]
+                vy = v[i, 1] - v[j, 1]
+                vz = v[i, 2] - v[j, 2]
+                vn = vx * nx + vy * ny + vz * nz
+                ci = ri - 0.5 * delta
+                cj = rj - 0.5 * delta
+                wx = ci * w[i, 0] + cj * w[j, 0]
+                wy = ci * w[i, 1] + cj * w[j, 1]
+                wz = ci * w[i, 2] + cj * w[j, 2]
+                # v_t = v_rel - v_n n - (c_i w_i + c_j w_j) x n
+                vtx = vx - vn * nx - (wy * nz - wz * ny)
+                vty = vy - vn * ny - (wz * nx - wx * nz)
+                vtz = vz - vn * nz - (wx * ny - wy * nx)
+                # project the stored shear onto the current tangent plane
+                sh = hist[s, 0] * nx + hist[s, 1] * ny + hist[s, 2] * nz
+                shx = hist[s, 0] - sh * nx
+                shy = hist[s, 1] - sh * ny
+                shz = hist[s, 2] - sh * nz
+                fn, ftx, fty, ftz, shx, shy, shz = law(
+                    delta, reff, meff, area, vn, vtx, vty, vtz, shx, shy, shz, dt, p
+                )
+                hist[s, 0] = shx
+                hist[s, 1] = shy
+                hist[s, 2] = shz
+                fx = fn * nx + ftx
+                fy = fn * ny + fty
+                fz = fn * nz + ftz
+                fb[i, 0] += fx
+                fb[i, 1] += fy
+                fb[i, 2] += fz
+                fb[j, 0] -= fx
+                fb[j, 1] -= fy
+                fb[j, 2] -= fz
+                # torque -c n x F_t on both
+                tx = ny * ftz - nz * fty
+                ty = nz * ftx - nx * ftz
+                tz = nx * fty - ny * ftx
+                tb[i, 0] -= ci * tx
+                tb[i, 1] -= ci * ty
+                tb[i, 2] -= ci * tz
+                tb[j, 0] -= cj * tx
+                tb[j, 1] -= cj * ty
+                tb[j, 2] -= cj * tz
+                if rolling > 0.0:
+                    _rolling(i, j, w, tb, rolling * reff * abs(fn))
+        # walls, for the particles of this chunk's index range
+        i0 = c * n // n_chunks
+        i1 = (c + 1) * n // n_chunks
+        for i in range(i0, i1):
+            ri = radius[i]
+            for k in range(N_WALLS):
+                axis = 0 if k < 2 else (1 if k < 4 else 2)
+                if k == 0 or k == 2:
+                    h, sign = x[i, axis], 1.0
+                elif k == 1:
+                    h, sign = box[0] - x[i, 0], -1.0
+                elif k == 3:
+                    h, sign = box[1] - x[i, 1], -1.0
+                else:
+                    h, sign = x[i, 2] - z_bottom, 1.0
+                if h >= ri:
+                    whist[i, k, 0] = 0.0
+                    whist[i, k, 1] = 0.0
+                    whist[i, k, 2] = 0.0
+                    continue
+                delta = ri - h
+                nx = ny = nz = 0.0
+                if axis == 0:
+                    nx = sign
+                elif axis == 1:
+                    ny = sign
+                else:
+                    nz = sign
+                area = pi * (ri * ri - h * h)
+                vx = v[i, 0]
+                vy = v[i, 1]
+                vz = v[i, 2] - v_wall_z
+                vn = vx * nx + vy * ny + vz * nz
+                ci = ri - delta
+                wx, wy, wz = ci * w[i, 0], ci * w[i, 1], ci * w[i, 2]
+                vtx = vx - vn * nx - (wy * nz - wz * ny)
+                vty = vy - vn * ny - (wz * nx - wx * nz)
+                vtz = vz - vn * nz - (wx * ny - wy * nx)
+                sh = whist[i, k, 0] * nx + whist[i, k, 1] * ny + whist[i, k, 2] * nz
+                shx = whist[i, k, 0] - sh * nx
+                shy = whist[i, k, 1] - sh * ny
+                shz = whist[i, k, 2] - sh * nz
+                fn, ftx, fty, ftz, shx, shy, shz = law(
+                    delta, ri, mass[i], area, vn, vtx, vty, vtz, shx, shy, shz, dt, p_wall
+                )
+                whist[i, k, 0] = shx
+                whist[i, k, 1] = shy
+                whist[i, k, 2] = shz
+                fb[i, 0] += fn * nx + ftx
+                fb[i, 1] += fn * ny + fty
+                fb[i, 2] += fn * nz + ftz
+                tx = ny * ftz - nz * fty
+                ty = nz * ftx - nx * ftz
+                tz = nx * fty - ny * ftx
+                tb[i, 0] -= ci * tx
+                tb[i, 1] -= ci * ty
+                tb[i, 2] -= ci * tz
+
+
+@njit(**JIT)
+def _rolling(i, j, w, tb, torque):
+    """Constant directional rolling-resistance torque against the relative rotation."""
+    rx = w[i, 0] - w[j, 0]
+    ry = w[i, 1] - w[j, 1]
+    rz = w[i, 2] - w[j, 2]
+    m = sqrt(rx * rx + ry * ry + rz * rz)
+    if m > 0.0:
+        tb[i, 0] -= torque * rx / m
+        tb[i, 1] -= torque * ry / m
+        tb[i, 2] -= torque * rz / m
+        tb[j, 0] += torque * rx / m
+        tb[j, 1] += torque * ry / m
+        tb[j, 2] += torque * rz / m
+
+
+@njit(parallel=True, **JIT)
+def kick(v, w, fbuf, tbuf, mass, inertia, n, half_dt, gravity):
+    """v += dt/2 (F/m + g); w += dt/2 T/I, summing the per-thread buffers."""
+    nb = fbuf.shape[0]
+    for i in prange(n):
+        fx = fy = fz = tx = ty = tz = 0.0
+        for b in range(nb):
+            fx += fbuf[b, i, 0]
+            fy += fbuf[b, i, 1]
+            fz += fbuf[b, i, 2]
+            tx += tbuf[b, i, 0]
+            ty += tbuf[b, i, 1]
+            tz += tbuf[b, i, 2]
+        a = half_dt / mass[i]
+        v[i, 0] += a * fx
+        v[i, 1] += a * fy
+        v[i, 2] += a * fz - half_dt * gravity
+        b_ = half_dt / inertia[i]
+        w[i, 0] += b_ * tx
+        w[i, 1] += b_ * ty
+        w[i, 2] += b_ * tz
+
+
+@njit(parallel=True, **JIT)
+def drift(x, v, n, dt, x_ref):
+    """x += dt v; returns the largest displacement from ``x_ref`` (the last list build)."""
+    for i in prange(n):
+        x[i, 0] += dt * v[i, 0]
+        x[i, 1] += dt * v[i, 1]
+        x[i, 2] += dt * v[i, 2]
+    dmax = 0.0
+    for i in range(n):
+        dx = x[i, 0] - x_ref[i, 0]
+        dy = x[i, 1] - x_ref[i, 1]
+        dz = x[i, 2] - x_ref[i, 2]
+        dmax = max(dmax, dx * dx + dy * dy + dz * dz)
+    return sqrt(dmax)
+
+
+@njit(**JIT)
+def kinetic_energy(v, w, mass, inertia, n):
+    """Translational + rotational kinetic energy of the first n particles, J; max speed, m/s."""
+    e = 0.0
+    vmax = 0.0
+    for i in range(n):
+        v2 = v[i, 0] ** 2 + v[i, 1] ** 2 + v[i, 2] ** 2
+        e += 0.5 * mass[i] * v2 + 0.5 * inertia[i] * (w[i, 0] ** 2 + w[i, 1] ** 2 + w[i, 2] ** 2)
+        vmax = max(vmax, v2)
+    return e, sqrt(vmax)

@@ -1,0 +1,57 @@
+"""Pour a bed and analyse it, writing the files users open (behind `particlebed pack`)."""
+
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+from particlebed import __version__
+from particlebed.dem import PackingConfig, PourResult, pour
+from particlebed.io.atomic import write_json
+from particlebed.io.packing import write_csv, write_dump, write_vtp
+from particlebed.physics.solid import SolidMaterial, silica
+from particlebed.structure import StructureReport, analyze_packing
+
+
+def summary(
+    config: PackingConfig, material: SolidMaterial, pour_result: PourResult, report: StructureReport
+) -> dict:
+    """The ``summary.json`` content: parameters, seed, version, densities, contacts, timings."""
+    return {
+        "version": __version__,
+        "seed": config.seed,
+        "parameters": asdict(config),
+        "material": material.name,
+        **report.to_dict(),
+        **pour_result.to_dict(),
+    }
+
+
+def make_packing(
+    config: PackingConfig,
+    out_dir: str | Path,
+    material: SolidMaterial | None = None,
+    progress: bool | None = None,
+) -> tuple[PourResult, StructureReport]:
+    """Pour ``config``, analyse the bed and write into ``out_dir``: ``packing.csv``,
+    ``packing.dump`` (LIGGGHTS), ``packing.vtp`` (ParaView), ``profiles.png``,
+    ``summary.json``. A ``restart.npz`` lets a killed run resume; it is removed at the end.
+    ``summary.json`` is written last, so its presence marks a complete run.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    mat = material if material is not None else silica()
+    restart = out / "restart.npz"
+    t0 = time.perf_counter()
+    result = pour(config, mat, progress=progress, restart_path=restart)
+    report = analyze_packing(result.packing)
+    write_csv(result.packing, out / "packing.csv")
+    write_dump(result.packing, out / "packing.dump", timestep=result.steps)
+    write_vtp(result.packing, out / "packing.vtp")
+    from particlebed.visuals.structure import plot_profiles
+
+    plot_profiles(report, out / "profiles.png")
+    data = summary(config, mat, result, report)
+    data["total_wall_time_s"] = time.perf_counter() - t0
+    write_json(out / "summary.json", data)
+    restart.unlink(missing_ok=True)
+    return result, report

@@ -1,0 +1,168 @@
+"""Analysis of a packing: density profiles, bulk density, contacts, overlaps, RDF."""
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from particlebed.dem.engine import Packing
+from particlebed.structure.volumes import slab_volumes, sphere_box_volumes
+
+
+@dataclass(frozen=True)
+class StructureReport:
+    """Structure of a packing (lengths in m; profiles as arrays of bin centres and densities)."""
+
+    n_particles: int
+    mean_diameter_m: float
+    free_surface_m: float
+    bulk_packing_density: float
+    bed_packing_density: float
+    bulk_region_m: tuple
+    coordination_number: float
+    coordination_number_no_rattlers: float
+    rattler_fraction: float
+    coordination_histogram: list
+    mean_overlap_D: float
+    max_overlap_D: float
+    n_contacts: int
+    profile_bin_m: float
+    profiles: dict = field(repr=False, default_factory=dict)
+    rdf_r_D: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
+    rdf_g: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
+
+    def to_dict(self, arrays: bool = False) -> dict:
+        d = asdict(self)
+        for k in ("profiles", "rdf_r_D", "rdf_g"):
+            d.pop(k)
+        if arrays:
+            d["profiles"] = {k: {"position_m": v[0].tolist(), "density": v[1].tolist()}
+                             for k, v in self.profiles.items()}  # fmt: skip
+            d["rdf"] = {"r_D": self.rdf_r_D.tolist(), "g": self.rdf_g.tolist()}
+        return d
+
+
+def contact_pairs(packing: Packing, tolerance_D: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs (i, j) whose surfaces overlap or are closer than tolerance x mean diameter, and
+    their overlaps delta = R_i + R_j - |x_i - x_j| (m; negative for gaps within tolerance)."""
+    x, r = packing.positions_m, packing.radii_m
+    tol = tolerance_D * packing.mean_diameter_m
+    tree = cKDTree(x)
+    pairs = tree.query_pairs(2 * r.max() + tol, output_type="ndarray")
+    if pairs.size == 0:
+        return np.zeros((0, 2), int), np.zeros(0)
+    d = np.linalg.norm(x[pairs[:, 0]] - x[pairs[:, 1]], axis=1)
+    overlap = r[pairs[:, 0]] + r[pairs[:, 1]] - d
+    keep = overlap > -tol
+    return pairs[keep], overlap[keep]
+
+
+def density_profile(
+    packing: Packing, axis: int, bin_m: float, lo: np.ndarray, hi: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Packing density in slabs of width ``bin_m`` along ``axis`` within the box [lo, hi].
+
+    Exact slab volumes; the cross-section is the box's extent in the other two axes (spheres
+    are assigned to the cross-section by their centres).
+    """
+    x, r = packing.positions_m, packing.radii_m
+    others = [a for a in range(3) if a != axis]
+    inside = np.all((x[:, others] >= lo[others]) & (x[:, others] <= hi[others]), axis=1)
+    n_bins = max(1, int(round((hi[axis] - lo[axis]) / bin_m)))
+    edges = np.linspace(lo[axis], hi[axis], n_bins + 1)
+    vol = slab_volumes(x[inside, axis], r[inside], edges)
+    area = np.prod(hi[others] - lo[others])
+    return 0.5 * (edges[1:] + edges[:-1]), vol / (area * np.diff(edges))
+
+
+def free_surface_height(packing: Packing, bin_m: float | None = None) -> float:
+    """Height of the free surface, m: the top of the region where the z-density profile stays
+    above half of its median value in the lower half of the bed."""
+    d = packing.mean_diameter_m
+    bin_m = bin_m or 0.25 * d
+    box = np.array(packing.box_m)
+    top = packing.positions_m[:, 2].max() + packing.radii_m.max()
+    z, phi = density_profile(packing, 2, bin_m, np.zeros(3), np.array([box[0], box[1], top]))
+    lower = phi[(z > 2 * d) & (z < 0.5 * top)]
+    ref = np.median(lower) if lower.size else phi.max()
+    above = np.nonzero(phi >= 0.5 * ref)[0]
+    return float(z[above[-1]] + 0.5 * bin_m) if above.size else float(top)
+
+
+def analyze_packing(
+    packing: Packing,
+    wall_margin_D: float = 2.0,
+    top_margin_D: float = 2.0,
+    bin_D: float = 0.1,
+    contact_tolerance_D: float = 0.0,
+    rdf_max_D: float = 3.0,
+    rdf_bin_D: float = 0.02,
+) -> StructureReport:
+    """Structure of a poured bed (paper Fig. 2c-e and Table 2).
+
+    The bulk region lies ``wall_margin_D`` diameters from the side walls and the bottom and
+    ``top_margin_D`` below the free surface. The bed region is the whole box below the free
+    surface. Contacts are particle pairs with overlap > -tolerance; the coordination number is
+    averaged over particles whose centres lie in the bulk region.
+    """
+    d = packing.mean_diameter_m
+    x, r = packing.positions_m, packing.radii_m
+    box = np.array(packing.box_m)
+    zs = free_surface_height(packing)
+    m = wall_margin_D * d
+    bulk_lo = np.array([m, m, m])
+    bulk_hi = np.array([box[0] - m, box[1] - m, zs - top_margin_D * d])
+    if np.any(bulk_hi <= bulk_lo):
+        bulk_hi = np.maximum(bulk_hi, bulk_lo + d)  # tiny beds: report what there is
+    bulk = sphere_box_volumes(x, r, bulk_lo, bulk_hi).sum() / np.prod(bulk_hi - bulk_lo)
+    bed_lo, bed_hi = np.zeros(3), np.array([box[0], box[1], zs])
+    bed = sphere_box_volumes(x, r, bed_lo, bed_hi).sum() / np.prod(bed_hi - bed_lo)
+    pairs, overlap = contact_pairs(packing, contact_tolerance_D)
+    z_count = np.bincount(pairs.ravel(), minlength=len(r)) if pairs.size else np.zeros(len(r), int)
+    in_bulk = np.all((x >= bulk_lo) & (x <= bulk_hi), axis=1)
+    zb = z_count[in_bulk] if in_bulk.any() else z_count
+    hist = np.bincount(zb, minlength=13).tolist()
+    rattler = zb < 2
+    bin_m = bin_D * d
+    profiles = {
+        "x": density_profile(packing, 0, bin_m, bed_lo, bed_hi),
+        "y": density_profile(packing, 1, bin_m, bed_lo, bed_hi),
+        "z": density_profile(
+            packing, 2, bin_m, np.zeros(3), np.array([box[0], box[1], zs + 2 * d])
+        ),
+    }
+    rr, g = radial_distribution(x, in_bulk, rdf_max_D * d, rdf_bin_D * d, len(r) / np.prod(bed_hi))
+    real = overlap[overlap > 0] if overlap.size else overlap
+    return StructureReport(
+        n_particles=int(len(r)),
+        mean_diameter_m=d,
+        free_surface_m=zs,
+        bulk_packing_density=float(bulk),
+        bed_packing_density=float(bed),
+        bulk_region_m=(bulk_lo.tolist(), bulk_hi.tolist()),
+        coordination_number=float(zb.mean()) if zb.size else 0.0,
+        coordination_number_no_rattlers=float(zb[~rattler].mean()) if (~rattler).any() else 0.0,
+        rattler_fraction=float(rattler.mean()) if zb.size else 0.0,
+        coordination_histogram=hist,
+        mean_overlap_D=float(real.mean() / d) if real.size else 0.0,
+        max_overlap_D=float(real.max() / d) if real.size else 0.0,
+        n_contacts=int(pairs.shape[0]),
+        profile_bin_m=bin_m,
+        profiles=profiles,
+        rdf_r_D=rr / d,
+        rdf_g=g,
+    )
+
+
+def radial_distribution(
+    x: np.ndarray, centre_mask: np.ndarray, r_max: float, dr: float, number_density: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """g(r) about the particles in ``centre_mask`` (all particles as partners)."""
+    tree = cKDTree(x)
+    centres = x[centre_mask] if centre_mask.any() else x
+    edges = np.arange(0.0, r_max + dr, dr)
+    counts = tree.count_neighbors(cKDTree(centres), edges, cumulative=False)[1:].astype(float)
+    counts[0] = max(counts[0] - len(centres), 0.0)  # self pairs at r = 0
+    shell = 4.0 / 3.0 * np.pi * (edges[1:] ** 3 - edges[:-1] ** 3)
+    g = counts / (len(centres) * number_density * shell)
+    return 0.5 * (edges[1:] + edges[:-1]), g

@@ -1,0 +1,56 @@
+"""Reference lattice packings: simple cubic, body-centred cubic, face-centred cubic."""
+
+import numpy as np
+
+from particlebed.dem.engine import Packing
+from particlebed.errors import ParameterError
+
+#: Sites of the cubic unit cell (edge 1) per lattice, and the nearest-neighbour distance.
+LATTICES = {
+    "sc": (np.array([[0.0, 0.0, 0.0]]), 1.0),
+    "bcc": (np.array([[0.0, 0.0, 0.0], [0.5, 0.5, 0.5]]), np.sqrt(3.0) / 2.0),
+    "fcc": (
+        np.array([[0.0, 0.0, 0.0], [0.5, 0.5, 0.0], [0.5, 0.0, 0.5], [0.0, 0.5, 0.5]]),
+        np.sqrt(2.0) / 2.0,
+    ),
+}
+
+
+def lattice_packing(
+    kind: str,
+    diameter_m: float,
+    n_cells: tuple[int, int, int] = (4, 4, 4),
+    contact_distance_m: float | None = None,
+) -> Packing:
+    """Spheres on a cubic lattice filling ``n_cells`` unit cells, centres offset by half a cell.
+
+    The nearest-neighbour centre distance is ``contact_distance_m`` (default: the diameter,
+    touching spheres; a smaller value makes overlapping necks, a larger one gaps). The box is the
+    union of the cells; its faces are mirror planes of the lattice.
+    """
+    if kind not in LATTICES:
+        raise ParameterError("lattice", kind, "one of " + ", ".join(LATTICES))
+    sites, nn = LATTICES[kind]
+    dist = diameter_m if contact_distance_m is None else contact_distance_m
+    a = dist / nn  # cubic cell edge
+    nx, ny, nz = n_cells
+    grid = np.stack(np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij"), -1)
+    # SC: centres at (i + 1/2) a, faces through the contact planes; BCC/FCC: faces through the
+    # corner sites' centres. Both are mirror planes of the lattice, so isothermal and adiabatic
+    # faces are exact for the infinite lattice.
+    offset = 0.5 if kind == "sc" else 0.0
+    pts = (grid.reshape(-1, 1, 3) + sites[None, :, :] + offset).reshape(-1, 3) * a
+    box = (nx * a, ny * a, nz * a)
+    # for BCC/FCC also add the periodic images that cut the box so the cube is filled
+    if kind != "sc":
+        shifts = np.array([[i, j, k] for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)])
+        allp = (pts[None, :, :] + shifts[:, None, :] * np.array(box)).reshape(-1, 3)
+        r = diameter_m / 2
+        keep = np.all((allp > -r) & (allp < np.array(box) + r), axis=1)
+        pts = np.unique(np.round(allp[keep] / a, 9), axis=0) * a
+    return Packing(pts, np.full(len(pts), diameter_m / 2), box)
+
+
+def lattice_solid_fraction(kind: str) -> float:
+    """Solid fraction of touching spheres: SC pi/6, BCC pi sqrt(3)/8, FCC pi/(3 sqrt 2)."""
+    return {"sc": np.pi / 6, "bcc": np.pi * np.sqrt(3) / 8, "fcc": np.pi / (3 * np.sqrt(2))}[kind]

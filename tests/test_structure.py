@@ -1,0 +1,61 @@
+"""Structure analysis against exact lattice values."""
+
+import numpy as np
+import pytest
+
+from particlebed.dem.engine import Packing
+from particlebed.structure import analyze_packing, lattice_packing
+from particlebed.structure.analysis import contact_pairs, density_profile
+from particlebed.structure.lattice import lattice_solid_fraction
+from particlebed.structure.volumes import slab_volumes, sphere_box_volumes
+
+
+@pytest.mark.parametrize("kind", ["sc", "bcc", "fcc"])
+def test_lattice_solid_fractions(kind):
+    """pi/6, pi sqrt(3)/8, pi/(3 sqrt 2) for touching spheres."""
+    p = lattice_packing(kind, 1.0, (3, 3, 3))
+    v = sphere_box_volumes(p.positions_m, p.radii_m, np.zeros(3), np.array(p.box_m)).sum()
+    assert v / np.prod(p.box_m) == pytest.approx(lattice_solid_fraction(kind), rel=1e-4)
+
+
+@pytest.mark.parametrize("kind, z", [("sc", 6), ("bcc", 8), ("fcc", 12)])
+def test_lattice_coordination(kind, z):
+    p = lattice_packing(kind, 1.0, (4, 4, 4), contact_distance_m=0.999)
+    pairs, _ = contact_pairs(p)
+    counts = np.bincount(pairs.ravel(), minlength=p.n_particles)
+    inner = np.all((p.positions_m > 1.2) & (p.positions_m < np.array(p.box_m) - 1.2), axis=1)
+    assert np.all(counts[inner] == z)
+
+
+def test_slab_volumes_sum_to_sphere_volume():
+    c = np.array([0.3, 1.7])
+    r = np.array([0.5, 0.25])
+    v = slab_volumes(c, r, np.linspace(-1, 3, 37))
+    assert v.sum() == pytest.approx(4 / 3 * np.pi * (0.5**3 + 0.25**3))
+    # hemisphere: a slab edge through the centre
+    assert slab_volumes(np.array([0.0]), np.array([1.0]), np.array([0.0, 2.0]))[0] == (
+        pytest.approx(2 / 3 * np.pi)
+    )
+
+
+def test_sc_density_profile_is_exact():
+    """Along an SC axis the slab density at the sphere centres is pi R^2 / a^2 = pi/4."""
+    p = lattice_packing("sc", 1.0, (4, 4, 4))
+    z, phi = density_profile(p, 2, 0.01, np.zeros(3), np.array(p.box_m))
+    centre = np.argmin(np.abs(z - 0.505))
+    assert phi[centre] == pytest.approx(np.pi / 4 * (1 - 0.005**2 * 4), rel=1e-3)
+    assert phi.mean() == pytest.approx(np.pi / 6, rel=1e-6)
+
+
+def test_random_gas_rdf_is_flat():
+    """Uncorrelated points (ideal gas): g(r) = 1."""
+    rng = np.random.default_rng(0)
+    x = rng.random((20000, 3)) * 20
+    p = Packing(x, np.full(len(x), 1e-3), (20.0, 20.0, 20.0))
+    rep = analyze_packing(p, wall_margin_D=0.0, top_margin_D=0.0)
+    from particlebed.structure.analysis import radial_distribution
+
+    mask = np.all((x > 3) & (x < 17), axis=1)
+    r, g = radial_distribution(x, mask, 2.5, 0.25, len(x) / 20**3)
+    assert np.all(np.abs(g[2:] - 1) < 0.1)
+    assert rep.n_particles == 20000
