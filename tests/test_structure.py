@@ -41,8 +41,9 @@ def test_slab_volumes_sum_to_sphere_volume():
 def test_sc_density_profile_is_exact():
     """Along an SC axis the slab density at the sphere centres is pi R^2 / a^2 = pi/4."""
     p = lattice_packing("sc", 1.0, (4, 4, 4))
-    z, phi = density_profile(p, 2, 0.01, np.zeros(3), np.array(p.box_m))
-    centre = np.argmin(np.abs(z - 0.505))
+    # cross-section [0.5, 3.5]^2 holds 3 x 3 columns of spheres (assigned by their centres)
+    z, phi = density_profile(p, 2, 0.01, np.array([0.5, 0.5, 0.0]), np.array([3.5, 3.5, 4.0]))
+    centre = np.argmin(np.abs(z - 1.005))
     assert phi[centre] == pytest.approx(np.pi / 4 * (1 - 0.005**2 * 4), rel=1e-3)
     assert phi.mean() == pytest.approx(np.pi / 6, rel=1e-6)
 

@@ -125,6 +125,7 @@ class PourSimulation:
         self.x_ref = np.zeros((n_total, 3))
         self.bounds = np.zeros(self.n_threads + 1, np.int64)
         self.rebuilds = 0
+        self.particle_steps = 0
         self.timings = {"insert": 0.0, "lists": 0.0, "steps": 0.0}
         self.restart_every_s = 300.0
 
@@ -215,6 +216,7 @@ class PourSimulation:
             dmax = kernels.drift(self.x, self.v, self.n, self.dt, self.x_ref)
             self.t += self.dt
             self.step += 1
+            self.particle_steps += self.n
             if shaking:
                 ph = omega * (self.t - self.shake_start_t)
                 self.z_bottom = amp * np.sin(ph)
@@ -259,7 +261,7 @@ class PourSimulation:
     _ARRAYS = ("x", "v", "w", "whist", "radius", "diameters", "mass", "inertia", "start", "nbr",
                "hist", "x_ref", "bounds", "fbuf", "tbuf")  # fmt: skip
     _SCALARS = ("n", "t", "step", "z_bottom", "v_wall", "phase", "next_insert_t", "last_insert_t",
-                "settle_chunks", "shake_start_t", "rebuilds")  # fmt: skip
+                "settle_chunks", "shake_start_t", "rebuilds", "particle_steps")  # fmt: skip
 
     def _fingerprint(self) -> str:
         return json.dumps({"config": asdict(self.config), "material": asdict(self.material)},
@@ -322,7 +324,7 @@ class PourSimulation:
         period = 2.0 * d / max(v0, 1e-12)  # stream: one batch per extrusion length
         chunk_steps = max(1, int(np.ceil(self.chunk_time / self.dt)))
         settled = False
-        step0 = self.step
+        ps0 = self.particle_steps
         while True:
             if self.phase == "fill":
                 if self.n < c.n_particles and self.t >= self.next_insert_t:
@@ -381,14 +383,15 @@ class PourSimulation:
         packing = Packing(
             self.x[: self.n][inside].copy(), self.radius[: self.n][inside].copy(), tuple(self.box)
         )
-        steps = self.step - step0
         return PourResult(
             packing=packing,
             settled=bool(settled),
             steps=int(self.step),
             simulated_time_s=float(self.t),
             wall_time_s=wall,
-            particle_steps_per_s=float(steps * self.n / wall) if wall > 0 else 0.0,
+            particle_steps_per_s=float((self.particle_steps - ps0) / self.timings["steps"])
+            if self.timings["steps"] > 0
+            else 0.0,
             dt_s=self.dt,
             rayleigh_time_s=self.t_rayleigh,
             youngs_modulus_dem_Pa=self.e_dem,

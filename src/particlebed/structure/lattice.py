@@ -35,19 +35,16 @@ def lattice_packing(
     a = dist / nn  # cubic cell edge
     nx, ny, nz = n_cells
     grid = np.stack(np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij"), -1)
-    # SC: centres at (i + 1/2) a, faces through the contact planes; BCC/FCC: faces through the
-    # corner sites' centres. Both are mirror planes of the lattice, so isothermal and adiabatic
-    # faces are exact for the infinite lattice.
-    offset = 0.5 if kind == "sc" else 0.0
-    pts = (grid.reshape(-1, 1, 3) + sites[None, :, :] + offset).reshape(-1, 3) * a
+    # faces through the corner sites' centres: mirror planes of the lattice, so isothermal and
+    # adiabatic faces are exact for the infinite lattice, and no neck lies on a face
+    pts = (grid.reshape(-1, 1, 3) + sites[None, :, :]).reshape(-1, 3) * a
     box = (nx * a, ny * a, nz * a)
-    # for BCC/FCC also add the periodic images that cut the box so the cube is filled
-    if kind != "sc":
-        shifts = np.array([[i, j, k] for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)])
-        allp = (pts[None, :, :] + shifts[:, None, :] * np.array(box)).reshape(-1, 3)
-        r = diameter_m / 2
-        keep = np.all((allp > -r) & (allp < np.array(box) + r), axis=1)
-        pts = np.unique(np.round(allp[keep] / a, 9), axis=0) * a
+    # add the periodic images that cut the box so that the cube is filled
+    shifts = np.array([[i, j, k] for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)])
+    allp = (pts[None, :, :] + shifts[:, None, :] * np.array(box)).reshape(-1, 3)
+    r = diameter_m / 2
+    keep = np.all((allp > -r) & (allp < np.array(box) + r), axis=1)
+    pts = np.unique(np.round(allp[keep] / a, 9), axis=0) * a
     return Packing(pts, np.full(len(pts), diameter_m / 2), box)
 
 

@@ -1,0 +1,265 @@
+"""Conforming tetrahedral mesh of the cube's solid and gas with gmsh (OpenCASCADE kernel).
+
+Spheres are fused first and the union is intersected with the cube, then the cube is
+fragmented with it: one gas volume, the solid volumes and conformal solid-gas interfaces
+(solver-notes.md). A size field refines at the necks (element size ``neck_factor`` x a) and in
+narrow gaps, growing to ``far_size_D`` away from them.
+"""
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from particlebed.conduction.geometry import CubeGeometry, _pairs
+
+
+@dataclass(frozen=True)
+class MeshResolution:
+    """Element sizes in units of D. ``neck_factor`` x neck radius within ``neck_zone`` x a of the necks, graded down to ``rim_factor`` x a
+    on the neck rim (where the flux is singular); ``gap_factor``
+    x gap in narrow gaps (gaps below ``gap_refine_D``); ``grading`` is the growth of the element
+    size per unit distance."""
+
+    far_size_D: float = 0.12
+    neck_factor: float = 0.25
+    neck_zone: float = 2.0
+    rim_factor: float = 0.05
+    gap_factor: float = 1.0
+    gap_refine_D: float = 0.1
+    grading: float = 0.3
+    min_size_D: float = 1e-6
+    algorithm_3d: int = 10  # HXT
+
+    def scaled(self, factor: float) -> "MeshResolution":
+        """All sizes multiplied by ``factor`` (convergence studies)."""
+        from dataclasses import replace
+
+        return replace(self, far_size_D=self.far_size_D * factor,
+                       neck_factor=self.neck_factor * factor, rim_factor=self.rim_factor * factor,
+                       gap_factor=self.gap_factor * factor)  # fmt: skip
+
+
+#: Named resolutions: ``quick`` for a fast look, ``default``, ``fine`` for convergence checks.
+RESOLUTIONS = {
+    "quick": MeshResolution(far_size_D=0.2, neck_factor=0.5, rim_factor=0.1),
+    "default": MeshResolution(),
+    "fine": MeshResolution(far_size_D=0.08, neck_factor=0.125, rim_factor=0.02),
+}
+
+
+@dataclass(frozen=True)
+class CubeMesh:
+    """Tetrahedral mesh in units of D. ``points`` (3 x n), ``tets`` (4 x m), ``solid`` (m,)
+    marks solid tetrahedra, ``interface`` (3 x k) are solid-gas triangles; ``bottom``/``top``
+    are node indices on z = 0 / z = edge."""
+
+    points: np.ndarray
+    tets: np.ndarray
+    solid: np.ndarray
+    interface: np.ndarray
+    bottom: np.ndarray
+    top: np.ndarray
+    edge_D: float
+    diameter_m: float
+    timings_s: dict = field(default_factory=dict)
+
+    @property
+    def n_elements(self) -> int:
+        return int(self.tets.shape[1])
+
+
+def build_mesh(
+    geometry: CubeGeometry,
+    resolution: MeshResolution | None = None,
+    threads: int = 2,
+    verbose: bool = False,
+) -> CubeMesh:
+    """Mesh ``geometry`` with gmsh; returns a :class:`CubeMesh`."""
+    import gmsh
+
+    res = resolution or MeshResolution()
+    g = geometry
+    L = g.edge_D
+    t0 = time.perf_counter()
+    if not gmsh.isInitialized():
+        gmsh.initialize(interruptible=False)
+    gmsh.option.setNumber("General.Terminal", 1 if verbose else 0)
+    gmsh.option.setNumber("General.NumThreads", threads)
+    gmsh.model.add("cube")
+    occ = gmsh.model.occ
+    try:
+        spheres = [(3, occ.addSphere(*c, r)) for c, r in zip(g.centres_D, g.radii_D, strict=True)]
+        box = occ.addBox(0, 0, 0, L, L, L)
+        if spheres:
+            if len(spheres) > 1:
+                union, _ = occ.fuse(spheres[:1], spheres[1:])
+            else:
+                union = spheres
+            box_copy = occ.copy([(3, box)])
+            solid, _ = occ.intersect(union, box_copy)
+            pieces, mapping = occ.fragment([(3, box)], solid)
+            occ.synchronize()
+            solid_tags = {
+                t for dim, t in pieces if dim == 3 and any((dim, t) in m for m in mapping[1:])
+            }
+        else:
+            occ.synchronize()
+            solid_tags = set()
+        vols = [t for _, t in gmsh.model.getEntities(3)]
+        t_geo = time.perf_counter()
+        _size_field(g, res)
+        gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
+        gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
+        gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
+        gmsh.option.setNumber("Mesh.Algorithm", 6)
+        gmsh.option.setNumber("Mesh.Algorithm3D", res.algorithm_3d)
+        gmsh.option.setNumber("Mesh.MeshSizeMin", res.min_size_D)
+        gmsh.option.setNumber("Mesh.MeshSizeMax", res.far_size_D)
+        gmsh.model.mesh.generate(3)
+        t_mesh = time.perf_counter()
+        tags, coords, _ = gmsh.model.mesh.getNodes()
+        index = np.full(int(tags.max()) + 1, -1, np.int64)
+        index[tags.astype(np.int64)] = np.arange(len(tags))
+        pts = coords.reshape(-1, 3).T.copy()
+        tets, solid = [], []
+        for t in vols:
+            _, etags, enodes = gmsh.model.mesh.getElements(3, t)
+            for en in enodes:
+                conn = index[np.asarray(en, np.int64)].reshape(-1, 4).T
+                tets.append(conn)
+                solid.append(np.full(conn.shape[1], t in solid_tags))
+        tets = np.hstack(tets)
+        solid = np.concatenate(solid)
+        # interface triangles: surfaces bounding both a solid and a gas volume
+        tris = []
+        for _, s in gmsh.model.getEntities(2):
+            up, _ = gmsh.model.getAdjacencies(2, s)
+            kinds = {u in solid_tags for u in up}
+            if len(up) == 2 and kinds == {True, False}:
+                _, _, enodes = gmsh.model.mesh.getElements(2, s)
+                for en in enodes:
+                    tris.append(index[np.asarray(en, np.int64)].reshape(-1, 3).T)
+        interface = np.hstack(tris) if tris else np.zeros((3, 0), np.int64)
+    finally:
+        gmsh.model.remove()
+    tol = 1e-9 * max(L, 1.0)
+    bottom = np.nonzero(np.abs(pts[2]) < tol)[0]
+    top = np.nonzero(np.abs(pts[2] - L) < tol)[0]
+    _check_orientation(pts, tets)
+    return CubeMesh(
+        points=pts, tets=tets, solid=solid, interface=interface, bottom=bottom, top=top,
+        edge_D=L, diameter_m=g.diameter_m,
+        timings_s={"geometry": t_geo - t0, "mesh": t_mesh - t_geo,
+                   "extract": time.perf_counter() - t_mesh},
+    )  # fmt: skip
+
+
+def _size_field(g: CubeGeometry, res: MeshResolution) -> None:
+    import gmsh
+
+    occ = gmsh.model.occ
+    fields = []
+    far = res.far_size_D
+    L = g.edge_D
+
+    def threshold(points: np.ndarray, size: float, dist_min: float) -> None:
+        if len(points) == 0:
+            return
+        tags = []
+        for p in points:
+            if np.all(p > -0.5) and np.all(p < L + 0.5):
+                tags.append(occ.addPoint(*p))
+        if not tags:
+            return
+        occ.synchronize()
+        # embed nothing: points are only used by the Distance field
+        f = gmsh.model.mesh.field.add("Distance")
+        gmsh.model.mesh.field.setNumbers(f, "PointsList", tags)
+        t = gmsh.model.mesh.field.add("Threshold")
+        gmsh.model.mesh.field.setNumber(t, "InField", f)
+        gmsh.model.mesh.field.setNumber(t, "SizeMin", max(size, res.min_size_D))
+        gmsh.model.mesh.field.setNumber(t, "SizeMax", far)
+        gmsh.model.mesh.field.setNumber(t, "DistMin", dist_min)
+        gmsh.model.mesh.field.setNumber(t, "DistMax", dist_min + (far - size) / res.grading)
+        fields.append(t)
+
+    # necks: points on the neck circle's centre; within 1.2 a the size is neck_factor * a
+    cp, radii = g.necks_for_meshing()
+    rims = _rim_curves(cp, radii) if res.rim_factor > 0 else {}
+    if rims:
+        # grade towards the neck rim, where the heat flux is singular (a re-entrant edge)
+        for key, curves in rims.items():
+            a = key
+            f = gmsh.model.mesh.field.add("Distance")
+            gmsh.model.mesh.field.setNumbers(f, "CurvesList", curves)
+            gmsh.model.mesh.field.setNumber(f, "Sampling", 40)
+            t = gmsh.model.mesh.field.add("Threshold")
+            size = max(res.rim_factor * a, res.min_size_D)
+            gmsh.model.mesh.field.setNumber(t, "InField", f)
+            gmsh.model.mesh.field.setNumber(t, "SizeMin", size)
+            gmsh.model.mesh.field.setNumber(t, "SizeMax", far)
+            gmsh.model.mesh.field.setNumber(t, "DistMin", 0.0)
+            gmsh.model.mesh.field.setNumber(t, "DistMax", (far - size) / res.grading)
+            fields.append(t)
+    if len(cp):
+        # group necks of similar radius (within 20 %) into one threshold field each
+        order = np.argsort(radii)
+        groups = np.cumsum(np.r_[0, np.diff(np.log(radii[order])) > np.log(1.2)])
+        for k in np.unique(groups):
+            sel = order[groups == k]
+            a = radii[sel].min()
+            threshold(cp[sel], res.neck_factor * a, res.neck_zone * radii[sel].max())
+    # narrow gaps between non-touching spheres: refine around the closest points
+    pairs, gap = _pairs(g.centres_D, g.radii_D, res.gap_refine_D)
+    contact_set = {(int(i), int(j)) for i, j in g.contacts}
+    narrow = [(k, gap[k]) for k, (i, j) in enumerate(pairs)
+              if 0 < gap[k] < res.gap_refine_D and (int(i), int(j)) not in contact_set]  # fmt: skip
+    if narrow:
+        sizes = np.array([s for _, s in narrow])
+        idx = np.array([k for k, _ in narrow])
+        pi, pj = pairs[idx, 0], pairs[idx, 1]
+        u = g.centres_D[pj] - g.centres_D[pi]
+        u /= np.linalg.norm(u, axis=1)[:, None]
+        mid = g.centres_D[pi] + u * (g.radii_D[pi] + sizes / 2)[:, None]
+        for lo, hi in ((0, 0.003), (0.003, 0.01), (0.01, 0.03), (0.03, np.inf)):
+            sel = (sizes >= lo) & (sizes < hi)
+            if sel.any():
+                s = res.gap_factor * max(sizes[sel].min(), res.min_size_D)
+                threshold(mid[sel], s, 2 * np.sqrt(sizes[sel].max()))
+    if fields:
+        m = gmsh.model.mesh.field.add("Min")
+        gmsh.model.mesh.field.setNumbers(m, "FieldsList", fields)
+        gmsh.model.mesh.field.setAsBackgroundMesh(m)
+    occ.synchronize()
+
+
+def _rim_curves(cp: np.ndarray, radii: np.ndarray) -> dict[float, list[int]]:
+    """Geometry curves that lie on a neck rim (circle of radius a about a contact point),
+    grouped by neck radius (rounded to 20 % classes)."""
+    import gmsh
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(cp)
+    out: dict[float, list[int]] = {}
+    for _, c in gmsh.model.getEntities(1):
+        lo, hi = gmsh.model.getParametrizationBounds(1, c)
+        par = np.linspace(lo[0], hi[0], 5)[1:-1]
+        pts = np.asarray(gmsh.model.getValue(1, c, par)).reshape(-1, 3)
+        d, k = tree.query(pts)
+        if np.all(k == k[0]) and np.allclose(d, radii[k[0]], rtol=1e-3):
+            a = float(radii[k[0]])
+            key = float(np.exp(np.round(np.log(a) / np.log(1.2)) * np.log(1.2)))
+            out.setdefault(key, []).append(c)
+    return out
+
+
+def _check_orientation(points: np.ndarray, tets: np.ndarray) -> None:
+    """Fix the node order of negatively oriented tetrahedra in place."""
+    a, b, c, d = (points[:, tets[k]] for k in range(4))
+    vol = np.einsum("ij,ij->j", np.cross(b - a, c - a, axis=0), d - a)
+    neg = vol < 0
+    if neg.any():
+        swap = tets[1, neg].copy()
+        tets[1, neg] = tets[2, neg]
+        tets[2, neg] = swap

@@ -1,0 +1,186 @@
+"""Steady conduction through the cube: P1 finite elements (scikit-fem), Kapitza interfaces,
+AMG-preconditioned CG (pyamg).
+
+Nondimensional form (lengths in D): the system matrix is
+
+    A = k_s K_s + k_g K_g + (D / R_K) C
+
+with K_s, K_g the stiffness matrices of the solid and gas tetrahedra (gas-side interface nodes
+duplicated) and C the interface coupling [[M, -M], [-M, M]] of the triangle mass matrix M
+between the two copies. All three are assembled once per mesh; a new (T, P) only recombines
+them. Without interface resistance the duplicates are merged back (u_gas = u_solid).
+Bottom z = 0 is held at 0, top z = H at 1, the sides are adiabatic. The heat flow is the
+reaction of the assembled system at the Dirichlet nodes (not a gradient recovery):
+Q / D = sum of (A u)_i over the top nodes; k = Q / (H dT) = (Q/D) / (H/D).
+"""
+
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from particlebed.conduction.mesh import CubeMesh
+
+
+@dataclass(frozen=True)
+class ConductionSolution:
+    """One solve: k, W/m K; flows through top and bottom (nondimensional); imbalance."""
+
+    k_W_mK: float
+    flux_top: float
+    flux_bottom: float
+    flux_imbalance: float
+    iterations: int
+    solve_time_s: float
+    k_s_W_mK: float
+    k_g_W_mK: float
+    kapitza_resistance_m2K_W: float | None
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+class ConductionProblem:
+    """Matrices of one mesh, reused for every (k_s, k_g, R_K)."""
+
+    def __init__(self, mesh: CubeMesh) -> None:
+        from skfem import Basis, BilinearForm, ElementTetP1, MeshTet, asm
+        from skfem.helpers import dot, grad
+
+        t0 = time.perf_counter()
+        self.mesh = mesh
+        n = mesh.points.shape[1]
+        iface_nodes = np.unique(mesh.interface)
+        dup = -np.ones(n, np.int64)
+        dup[iface_nodes] = n + np.arange(iface_nodes.size)
+        self.n_base = n
+        self.dup = dup
+        self.iface_nodes = iface_nodes
+        tets = mesh.tets.copy()
+        gas = ~mesh.solid
+        gt = tets[:, gas]
+        has = dup[gt] >= 0
+        gt[has] = dup[gt[has]]
+        tets[:, gas] = gt
+        pts = np.hstack([mesh.points, mesh.points[:, iface_nodes]])
+        m = MeshTet(pts, tets, validate=False, sort_t=False)
+
+        @BilinearForm
+        def laplace(u, v, w):
+            return dot(grad(u), grad(v))
+
+        e = ElementTetP1()
+        self.K_s = asm(laplace, Basis(m, e, elements=np.nonzero(mesh.solid)[0])).tocsr()
+        self.K_g = asm(laplace, Basis(m, e, elements=np.nonzero(gas)[0])).tocsr()
+        self.C = self._interface_coupling(pts, mesh.interface, dup)
+        ntot = pts.shape[1]
+        self.n_total = ntot
+        # merge operator for the no-interface-resistance case: u = P u_base
+        cols = np.arange(ntot)
+        cols[n:] = iface_nodes
+        self.P = sp.csr_matrix((np.ones(ntot), (np.arange(ntot), cols)), shape=(ntot, n))
+        # Dirichlet nodes (duplicates of boundary nodes included)
+        self.bottom = np.concatenate([mesh.bottom, dup[mesh.bottom][dup[mesh.bottom] >= 0]])
+        self.top = np.concatenate([mesh.top, dup[mesh.top][dup[mesh.top] >= 0]])
+        self.assembly_time_s = time.perf_counter() - t0
+        self._x_prev: dict[str, np.ndarray] = {}
+
+    @staticmethod
+    def _interface_coupling(pts: np.ndarray, tris: np.ndarray, dup: np.ndarray) -> sp.csr_matrix:
+        """[[M, -M], [-M, M]] between solid nodes and their gas duplicates; M is the P1 mass
+        matrix of the interface triangles, A/12 [[2,1,1],[1,2,1],[1,1,2]] per triangle."""
+        ntot = pts.shape[1]
+        if tris.shape[1] == 0:
+            return sp.csr_matrix((ntot, ntot))
+        a, b, c = (pts[:, tris[k]] for k in range(3))
+        area = 0.5 * np.linalg.norm(np.cross(b - a, c - a, axis=0), axis=0)
+        local = np.array([[2.0, 1.0, 1.0], [1.0, 2.0, 1.0], [1.0, 1.0, 2.0]]) / 12.0
+        rows, cols, vals = [], [], []
+        for i in range(3):
+            for j in range(3):
+                v = area * local[i, j]
+                si, sj = tris[i], tris[j]
+                gi, gj = dup[si], dup[sj]
+                rows += [si, gi, si, gi]
+                cols += [sj, gj, gj, sj]
+                vals += [v, v, -v, -v]
+        return sp.csr_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(ntot, ntot)
+        )
+
+    def matrix(
+        self, k_s: float, k_g: float, interface_conductance_nd: float | None
+    ) -> sp.csr_matrix:
+        """A for conductivities in W/m K and the nondimensional interface conductance D/R_K
+        (W/m K); None means no interface resistance (duplicates merged)."""
+        A = k_s * self.K_s + k_g * self.K_g
+        if interface_conductance_nd is None:
+            return (self.P.T @ A @ self.P).tocsr()
+        return (A + interface_conductance_nd * self.C).tocsr()
+
+    def solve(
+        self,
+        k_s: float,
+        k_g: float,
+        kapitza_resistance_m2K_W: float | None = None,
+        rtol: float = 1e-10,
+        key: str = "default",
+    ) -> ConductionSolution:
+        """Solve for k_s, k_g (W/m K) and R_K (m^2 K/W; None: perfect interfaces).
+
+        ``k_g = 0`` drops the gas entirely (solid-only problem, true vacuum).
+        """
+        import pyamg
+        from scipy.sparse.linalg import cg
+
+        t0 = time.perf_counter()
+        D = self.mesh.diameter_m
+        merged = kapitza_resistance_m2K_W is None
+        h = None if merged else D / kapitza_resistance_m2K_W
+        A = self.matrix(k_s, k_g, h)
+        n = A.shape[0]
+        if merged:
+            bottom, top = np.unique(self.mesh.bottom), np.unique(self.mesh.top)
+        else:
+            bottom, top = self.bottom, self.top
+        active = np.ones(n, bool)
+        if k_g == 0.0:
+            active &= np.asarray(abs(A).sum(axis=1)).ravel() > 0  # gas-only nodes drop out
+        u = np.zeros(n)
+        u[top] = 1.0
+        fixed = np.zeros(n, bool)
+        fixed[bottom] = True
+        fixed[top] = True
+        free = active & ~fixed
+        Aff = A[free][:, free].tocsr()
+        rhs = -(A[free][:, fixed] @ u[fixed])
+        it = 0
+        if free.any():
+            ml = pyamg.smoothed_aggregation_solver(Aff, symmetry="symmetric", max_coarse=500)
+            M = ml.aspreconditioner(cycle="V")
+            x0 = self._x_prev.get(key)
+            if x0 is None or x0.size != free.sum():
+                x0 = np.full(free.sum(), 0.5)
+
+            def count(_):
+                nonlocal it
+                it += 1
+
+            x, info = cg(Aff, rhs, x0=x0, rtol=rtol, atol=0.0, M=M, maxiter=2000, callback=count)
+            if info != 0:
+                raise RuntimeError(f"CG did not converge ({info}) after {it} iterations")
+            u[free] = x
+            self._x_prev[key] = x
+        r = A @ u
+        q_top = float(r[top].sum())
+        q_bottom = float(-r[bottom].sum())
+        H = self.mesh.edge_D
+        k = 0.5 * (q_top + q_bottom) / H
+        imbalance = abs(q_top - q_bottom) / max(abs(q_top), abs(q_bottom), 1e-300)
+        self.last_temperature = u
+        return ConductionSolution(
+            k_W_mK=k, flux_top=q_top, flux_bottom=q_bottom, flux_imbalance=imbalance,
+            iterations=it, solve_time_s=time.perf_counter() - t0, k_s_W_mK=k_s, k_g_W_mK=k_g,
+            kapitza_resistance_m2K_W=kapitza_resistance_m2K_W,
+        )  # fmt: skip

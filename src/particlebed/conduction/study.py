@@ -1,0 +1,165 @@
+"""k_sg, k_s and k_g of a cube over temperatures and pressures (behind `particlebed conductivity`).
+
+For each (T0, P): k_s(T), k_g(T, P) and R_K(T, P) at the mean temperature T0 + 0.5 K from the
+foundation's property modules, one solve of the cube with a Kapitza jump on every gas-solid
+interface, k_sg = H q / dT (paper Eq. 8). The vacuum solve at the same T (0.01 Torr as in the
+paper, or the gas switched off) gives k_s; k_g = k_sg - k_s.
+"""
+
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from particlebed.conduction.geometry import CubeGeometry
+from particlebed.conduction.mesh import CubeMesh, MeshResolution, build_mesh
+from particlebed.conduction.solver import ConductionProblem
+from particlebed.physics.gas import gas_interface
+from particlebed.physics.solid import SolidMaterial
+
+TORR = 101325.0 / 760.0
+VACUUM_PA = 0.01 * TORR
+
+
+@dataclass(frozen=True)
+class ConductivityCase:
+    """One condition: conductivities in W/m K."""
+
+    temperature_K: float
+    pressure_Pa: float
+    k_sg_W_mK: float
+    k_s_W_mK: float
+    k_g_W_mK: float
+    solid_conductivity_W_mK: float
+    gas_conductivity_W_mK: float
+    kapitza_resistance_m2K_W: float | None
+    flux_imbalance: float
+    iterations: int
+    solve_time_s: float
+
+
+@dataclass(frozen=True)
+class ConductivityResult:
+    """All conditions of one cube, with mesh and timing facts."""
+
+    structure: str
+    diameter_m: float
+    edge_m: float
+    solid_fraction: float
+    n_spheres: int
+    n_contacts: int
+    neck_radius_mean_m: float
+    max_nudge_D: float
+    n_elements: int
+    n_nodes: int
+    cases: list[ConductivityCase]
+    timings_s: dict = field(default_factory=dict)
+
+    @property
+    def flux_imbalance(self) -> float:
+        return max((c.flux_imbalance for c in self.cases), default=0.0)
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["flux_imbalance"] = self.flux_imbalance
+        if len(self.cases) == 1:  # the flat keys the issue names, for one condition
+            for k in ("k_sg_W_mK", "k_s_W_mK", "k_g_W_mK"):
+                d[k] = getattr(self.cases[0], k)
+        return d
+
+
+def cube_conductivity(
+    geometry: CubeGeometry,
+    material: SolidMaterial,
+    gas: str = "N2",
+    temperatures_K: tuple[float, ...] = (300.15,),
+    pressures_Pa: tuple[float, ...] = (101325.0,),
+    resolution: MeshResolution | None = None,
+    vacuum: str = "0.01torr",
+    mesh: CubeMesh | None = None,
+    progress=None,
+) -> tuple[ConductivityResult, ConductionProblem]:
+    """Mesh once, then solve every (T, P) and the vacuum case per T.
+
+    ``vacuum`` is ``"0.01torr"`` (the paper's near-vacuum solve with gas and Kapitza) or
+    ``"off"`` (solid only).
+    """
+    t0 = time.perf_counter()
+    m = mesh if mesh is not None else build_mesh(geometry, resolution)
+    problem = ConductionProblem(m)
+    t1 = time.perf_counter()
+    cases = []
+    conds = [(T, P) for T in temperatures_K for P in pressures_Pa]
+    todo = conds if progress is None else progress(conds)
+    for T, P in todo:
+        tm = T + 0.5
+        ks = material.conductivity(tm)
+        if vacuum == "off":
+            vac = problem.solve(ks, 0.0, None, key="vacuum")
+        else:
+            gi = gas_interface(gas, tm, VACUUM_PA, material.molar_mass_kg_mol)
+            vac = problem.solve(ks, gi.state.conductivity_W_mK, gi.kapitza_resistance_m2K_W,
+                                key="vacuum")  # fmt: skip
+        gi = gas_interface(gas, tm, P, material.molar_mass_kg_mol)
+        sol = problem.solve(ks, gi.state.conductivity_W_mK, gi.kapitza_resistance_m2K_W,
+                            key="gas")  # fmt: skip
+        cases.append(
+            ConductivityCase(
+                temperature_K=T,
+                pressure_Pa=P,
+                k_sg_W_mK=sol.k_W_mK,
+                k_s_W_mK=vac.k_W_mK,
+                k_g_W_mK=sol.k_W_mK - vac.k_W_mK,
+                solid_conductivity_W_mK=ks,
+                gas_conductivity_W_mK=gi.state.conductivity_W_mK,
+                kapitza_resistance_m2K_W=gi.kapitza_resistance_m2K_W,
+                flux_imbalance=max(sol.flux_imbalance, vac.flux_imbalance),
+                iterations=sol.iterations + vac.iterations,
+                solve_time_s=sol.solve_time_s + vac.solve_time_s,
+            )  # fmt: skip
+        )
+    return _result(geometry, m, problem, cases, t0, t1), problem
+
+
+def plain_conductivity(
+    geometry: CubeGeometry,
+    k_s: float,
+    k_g: float,
+    kapitza_resistance_m2K_W: float | None = None,
+    resolution: MeshResolution | None = None,
+    mesh: CubeMesh | None = None,
+) -> tuple[ConductivityResult, ConductionProblem]:
+    """Verification mode: fixed conductivities, optional interface resistance, no gas model."""
+    t0 = time.perf_counter()
+    m = mesh if mesh is not None else build_mesh(geometry, resolution)
+    problem = ConductionProblem(m)
+    t1 = time.perf_counter()
+    sol = problem.solve(k_s, k_g, kapitza_resistance_m2K_W)
+    vac = problem.solve(k_s, 0.0, None, key="vacuum")
+    case = ConductivityCase(
+        temperature_K=float("nan"), pressure_Pa=float("nan"), k_sg_W_mK=sol.k_W_mK,
+        k_s_W_mK=vac.k_W_mK, k_g_W_mK=sol.k_W_mK - vac.k_W_mK, solid_conductivity_W_mK=k_s,
+        gas_conductivity_W_mK=k_g, kapitza_resistance_m2K_W=kapitza_resistance_m2K_W,
+        flux_imbalance=max(sol.flux_imbalance, vac.flux_imbalance),
+        iterations=sol.iterations + vac.iterations, solve_time_s=sol.solve_time_s + vac.solve_time_s,
+    )  # fmt: skip
+    problem.solve(k_s, k_g, kapitza_resistance_m2K_W)  # leave the gas solution as the last field
+    return _result(geometry, m, problem, [case], t0, t1), problem
+
+
+def _result(g, m, problem, cases, t0, t1) -> ConductivityResult:
+    return ConductivityResult(
+        structure=g.structure,
+        diameter_m=g.diameter_m,
+        edge_m=g.edge_m,
+        solid_fraction=g.solid_fraction_estimate(),
+        n_spheres=int(len(g.radii_D)),
+        n_contacts=int(len(g.contacts)),
+        neck_radius_mean_m=float(np.mean(g.neck_radii_D) * g.diameter_m) if len(g.contacts) else 0.0,
+        max_nudge_D=g.max_nudge_D,
+        n_elements=m.n_elements,
+        n_nodes=int(m.points.shape[1]),
+        cases=cases,
+        timings_s={**m.timings_s, "assembly": problem.assembly_time_s,
+                   "solves": time.perf_counter() - t1, "total": time.perf_counter() - t0},
+    )  # fmt: skip
