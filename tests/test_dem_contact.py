@@ -19,8 +19,15 @@ def make(restitution=0.7, friction=0.3, cohesion_a=0.0, softening=1000.0, g=0.0,
     from dataclasses import replace
 
     mat = replace(mat, restitution=restitution, friction=friction)
-    cfg = PackingConfig(diameter_m=D, n_particles=n, box_D=(10, 10, 10), softening=softening,
-                        cohesion_a=cohesion_a, gravity_m_s2=g, **kw)  # fmt: skip
+    cfg = PackingConfig(
+        diameter_m=D,
+        n_particles=n,
+        box_D=(10, 10, 10),
+        softening=softening,
+        cohesion_a=cohesion_a,
+        gravity_m_s2=g,
+        **kw,
+    )
     return PourSimulation(cfg, mat)
 
 
@@ -34,8 +41,10 @@ def test_hertz_elastic_collision_max_overlap_and_duration():
     sim = make(restitution=1.0)
     v = 0.5
     c = np.array([5 * D, 5 * D, 5 * D])
-    sim.place(np.array([c - [R + 1e-9, 0, 0], c + [R + 1e-9, 0, 0]]),
-              np.array([[v / 2, 0, 0], [-v / 2, 0, 0]]))  # fmt: skip
+    sim.place(
+        np.array([c - [R + 1e-9, 0, 0], c + [R + 1e-9, 0, 0]]),
+        np.array([[v / 2, 0, 0], [-v / 2, 0, 0]]),
+    )
     m_eff = sim.mass[0] / 2
     r_eff = R / 2
     es = e_star(sim)
@@ -75,8 +84,7 @@ def ode_restitution(sim, v, kc=0.0):
         return y[0]
 
     leave.terminal, leave.direction = True, -1
-    sol = solve_ivp(rhs, (0, 1.0), [1e-15, v], events=leave, rtol=1e-10, atol=1e-16,
-                    max_step=1e-7)  # fmt: skip
+    sol = solve_ivp(rhs, (0, 1.0), [1e-15, v], events=leave, rtol=1e-10, atol=1e-16, max_step=1e-7)
     return -sol.y_events[0][0][1] / v
 
 
@@ -85,8 +93,7 @@ def test_damped_collision_matches_ode():
     sim = make(restitution=0.7)
     v = 0.3
     c = np.array([5 * D, 5 * D, 5 * D])
-    sim.place(np.array([c - [R, 0, 0], c + [R, 0, 0]]),
-              np.array([[v / 2, 0, 0], [-v / 2, 0, 0]]))  # fmt: skip
+    sim.place(np.array([c - [R, 0, 0], c + [R, 0, 0]]), np.array([[v / 2, 0, 0], [-v / 2, 0, 0]]))
     for _ in range(20000):
         sim.advance(1)
         if np.linalg.norm(sim.x[1] - sim.x[0]) > D * 1.001:
@@ -128,9 +135,11 @@ def test_sliding_sphere_rolls_at_five_sevenths():
 def test_momentum_conserved_in_pair_collision():
     sim = make(restitution=0.5, friction=0.5, cohesion_a=0.25)
     c = np.array([5 * D, 5 * D, 5 * D])
-    sim.place(np.array([c - [R, 0.3 * R, 0], c + [R, 0.3 * R, 0]]),
-              np.array([[0.1, 0.02, 0], [-0.05, 0, 0.01]]),
-              np.array([[0, 0, 300.0], [100.0, 0, 0]]))  # fmt: skip
+    sim.place(
+        np.array([c - [R, 0.3 * R, 0], c + [R, 0.3 * R, 0]]),
+        np.array([[0.1, 0.02, 0], [-0.05, 0, 0.01]]),
+        np.array([[0, 0, 300.0], [100.0, 0, 0]]),
+    )
     p0 = (sim.mass[:2, None] * sim.v[:2]).sum(axis=0)
     sim.advance(3000)
     p1 = (sim.mass[:2, None] * sim.v[:2]).sum(axis=0)

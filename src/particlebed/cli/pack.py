@@ -6,8 +6,16 @@ from pathlib import Path
 from particlebed.cli.common import emit
 from particlebed.config import build_section, load_toml
 
-SHOWN = ("n_particles", "bulk_packing_density", "bed_packing_density", "coordination_number",
-         "free_surface_m", "settled", "wall_time_s", "particle_steps_per_s")  # fmt: skip
+SHOWN = (
+    "n_particles",
+    "bulk_packing_density",
+    "bed_packing_density",
+    "coordination_number",
+    "free_surface_m",
+    "settled",
+    "wall_time_s",
+    "particle_steps_per_s",
+)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:

@@ -20,8 +20,11 @@ from scipy.spatial import cKDTree
 
 from particlebed.dem.engine import Packing
 from particlebed.errors import ParameterError
-from particlebed.physics.contact import centre_distance_for_neck, effective_modulus
-from particlebed.physics.contact import jkr_contact_radius
+from particlebed.physics.contact import (
+    centre_distance_for_neck,
+    effective_modulus,
+    jkr_contact_radius,
+)
 from particlebed.physics.solid import SolidMaterial
 
 
@@ -63,9 +66,12 @@ class CubeGeometry:
 
 
 def jkr_neck_radius_D(
-    r1_D: np.ndarray, r2_D: np.ndarray, diameter_m: float, material: SolidMaterial,
+    r1_D: np.ndarray,
+    r2_D: np.ndarray,
+    diameter_m: float,
+    material: SolidMaterial,
     load_N: np.ndarray | float = 0.0,
-) -> np.ndarray:  # fmt: skip
+) -> np.ndarray:
     """JKR contact radius at the material's real modulus, in units of D."""
     reff = r1_D * r2_D / (r1_D + r2_D) * diameter_m
     e_star = effective_modulus(material.youngs_modulus_Pa, material.poisson_ratio)
@@ -100,8 +106,9 @@ def set_necks(
     n = len(r)
     if len(contacts) == 0:
         return x0, 0.0, 0
-    target = np.array([centre_distance_for_neck(r[i], r[j], a)
-                       for (i, j), a in zip(contacts, necks, strict=True)])  # fmt: skip
+    target = np.array(
+        [centre_distance_for_neck(r[i], r[j], a) for (i, j), a in zip(contacts, necks, strict=True)]
+    )
     contact_set = {(int(i), int(j)) for i, j in contacts}
     widened = 0
     pairs = contacts
@@ -119,21 +126,36 @@ def set_necks(
             u = diff / np.linalg.norm(diff, axis=1)[:, None]
             m = len(pairs)
             rows = np.repeat(np.arange(m), 6)
-            cols = np.concatenate([3 * pairs[:, [0]] + np.arange(3), 3 * pairs[:, [1]] + np.arange(3)],
-                                  axis=1).ravel()  # fmt: skip
+            cols = np.concatenate(
+                [3 * pairs[:, [0]] + np.arange(3), 3 * pairs[:, [1]] + np.arange(3)], axis=1
+            ).ravel()
             vals = np.concatenate([u, -u], axis=1).ravel()
             top = coo_matrix((vals, (rows, cols)), shape=(m, 3 * n))
-            reg = coo_matrix((np.full(3 * n, anchor_weight), (np.arange(3 * n) + m, np.arange(3 * n))),
-                             shape=(m + 3 * n, 3 * n))  # fmt: skip
+            reg = coo_matrix(
+                (np.full(3 * n, anchor_weight), (np.arange(3 * n) + m, np.arange(3 * n))),
+                shape=(m + 3 * n, 3 * n),
+            )
             top.resize((m + 3 * n, 3 * n))
             return (top + reg).tocsr()
 
-        sol = least_squares(fun, x.ravel(), jac=jac, method="trf", x_scale=1.0,
-                            xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=200)  # fmt: skip
+        sol = least_squares(
+            fun,
+            x.ravel(),
+            jac=jac,
+            method="trf",
+            x_scale=1.0,
+            xtol=1e-15,
+            ftol=1e-15,
+            gtol=1e-15,
+            max_nfev=200,
+        )
         x = sol.x.reshape(n, 3)
         all_pairs, gap = _pairs(x, r, min_gap)
-        close = [k for k, (i, j) in enumerate(all_pairs)
-                 if gap[k] < min_gap * (1 - 1e-6) and (int(i), int(j)) not in contact_set]  # fmt: skip
+        close = [
+            k
+            for k, (i, j) in enumerate(all_pairs)
+            if gap[k] < min_gap * (1 - 1e-6) and (int(i), int(j)) not in contact_set
+        ]
         if not close:
             break
         widened += len(close)
@@ -195,10 +217,11 @@ def cube_from_packing(
         or (lo[2] < wall_margin_D - 1e-9 or hi[2] > zs - wall_margin_D + 1e-9)
     ):
         raise ParameterError(
-            "cube", f"edge {edge_D:g} D at {np.round(centre, 3).tolist()} D",
+            "cube",
+            f"edge {edge_D:g} D at {np.round(centre, 3).tolist()} D",
             f"a cube at least {wall_margin_D:g} D from the walls and the free surface "
             f"(bed {box[0]:.3g} x {box[1]:.3g} x {zs:.3g} D)",
-        )  # fmt: skip
+        )
     # spheres that can reach the (shifted) cube
     reach = edge_D / 2 + max_shift_D + r.max() + 0.5
     sel = np.all(np.abs(x - centre) < reach, axis=1)
@@ -321,7 +344,14 @@ def lattice_cube(
         contacts = index[all_contacts[both]]
         necks = np.full(len(contacts), a)
     return CubeGeometry(
-        centres_D=x[inside], radii_D=r[inside], edge_D=float(edge), contacts=contacts,
-        neck_radii_D=necks, diameter_m=diameter_m, cube_origin_m=(0.0, 0.0, 0.0),
-        structure=kind, neck_points_D=points, neck_points_radius_D=point_r,
-    )  # fmt: skip
+        centres_D=x[inside],
+        radii_D=r[inside],
+        edge_D=float(edge),
+        contacts=contacts,
+        neck_radii_D=necks,
+        diameter_m=diameter_m,
+        cube_origin_m=(0.0, 0.0, 0.0),
+        structure=kind,
+        neck_points_D=points,
+        neck_points_radius_D=point_r,
+    )

@@ -16,10 +16,12 @@ from particlebed.conduction.geometry import CubeGeometry, _pairs
 
 @dataclass(frozen=True)
 class MeshResolution:
-    """Element sizes in units of D. ``neck_factor`` x neck radius within ``neck_zone`` x a of the necks, graded down to ``rim_factor`` x a
-    on the neck rim (where the flux is singular); ``gap_factor``
-    x gap in narrow gaps (gaps below ``gap_refine_D``); ``grading`` is the growth of the element
-    size per unit distance."""
+    """Element sizes in units of D.
+
+    ``neck_factor`` x a within ``neck_zone`` x a of each neck of radius a, graded down to
+    ``rim_factor`` x a on the neck rim (where the flux is singular); ``gap_factor`` x gap in gaps
+    narrower than ``gap_refine_D``; ``grading`` is the growth of the element size per unit
+    distance; ``far_size_D`` everywhere else."""
 
     far_size_D: float = 0.12
     neck_factor: float = 0.25
@@ -35,9 +37,13 @@ class MeshResolution:
         """All sizes multiplied by ``factor`` (convergence studies)."""
         from dataclasses import replace
 
-        return replace(self, far_size_D=self.far_size_D * factor,
-                       neck_factor=self.neck_factor * factor, rim_factor=self.rim_factor * factor,
-                       gap_factor=self.gap_factor * factor)  # fmt: skip
+        return replace(
+            self,
+            far_size_D=self.far_size_D * factor,
+            neck_factor=self.neck_factor * factor,
+            rim_factor=self.rim_factor * factor,
+            gap_factor=self.gap_factor * factor,
+        )
 
 
 #: Named resolutions: ``quick`` for a fast look, ``default``, ``fine`` for convergence checks.
@@ -148,11 +154,20 @@ def build_mesh(
     top = np.nonzero(np.abs(pts[2] - L) < tol)[0]
     _check_orientation(pts, tets)
     return CubeMesh(
-        points=pts, tets=tets, solid=solid, interface=interface, bottom=bottom, top=top,
-        edge_D=L, diameter_m=g.diameter_m,
-        timings_s={"geometry": t_geo - t0, "mesh": t_mesh - t_geo,
-                   "extract": time.perf_counter() - t_mesh},
-    )  # fmt: skip
+        points=pts,
+        tets=tets,
+        solid=solid,
+        interface=interface,
+        bottom=bottom,
+        top=top,
+        edge_D=L,
+        diameter_m=g.diameter_m,
+        timings_s={
+            "geometry": t_geo - t0,
+            "mesh": t_mesh - t_geo,
+            "extract": time.perf_counter() - t_mesh,
+        },
+    )
 
 
 def _size_field(g: CubeGeometry, res: MeshResolution) -> None:
@@ -213,8 +228,11 @@ def _size_field(g: CubeGeometry, res: MeshResolution) -> None:
     # narrow gaps between non-touching spheres: refine around the closest points
     pairs, gap = _pairs(g.centres_D, g.radii_D, res.gap_refine_D)
     contact_set = {(int(i), int(j)) for i, j in g.contacts}
-    narrow = [(k, gap[k]) for k, (i, j) in enumerate(pairs)
-              if 0 < gap[k] < res.gap_refine_D and (int(i), int(j)) not in contact_set]  # fmt: skip
+    narrow = [
+        (k, gap[k])
+        for k, (i, j) in enumerate(pairs)
+        if 0 < gap[k] < res.gap_refine_D and (int(i), int(j)) not in contact_set
+    ]
     if narrow:
         sizes = np.array([s for _, s in narrow])
         idx = np.array([k for k, _ in narrow])

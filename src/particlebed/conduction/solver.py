@@ -180,7 +180,13 @@ class ConductionProblem:
         imbalance = abs(q_top - q_bottom) / max(abs(q_top), abs(q_bottom), 1e-300)
         self.last_temperature = u
         return ConductionSolution(
-            k_W_mK=k, flux_top=q_top, flux_bottom=q_bottom, flux_imbalance=imbalance,
-            iterations=it, solve_time_s=time.perf_counter() - t0, k_s_W_mK=k_s, k_g_W_mK=k_g,
+            k_W_mK=k,
+            flux_top=q_top,
+            flux_bottom=q_bottom,
+            flux_imbalance=imbalance,
+            iterations=it,
+            solve_time_s=time.perf_counter() - t0,
+            k_s_W_mK=k_s,
+            k_g_W_mK=k_g,
             kapitza_resistance_m2K_W=kapitza_resistance_m2K_W,
-        )  # fmt: skip
+        )

@@ -98,11 +98,11 @@ def cube_conductivity(
             vac = problem.solve(ks, 0.0, None, key="vacuum")
         else:
             gi = gas_interface(gas, tm, VACUUM_PA, material.molar_mass_kg_mol)
-            vac = problem.solve(ks, gi.state.conductivity_W_mK, gi.kapitza_resistance_m2K_W,
-                                key="vacuum")  # fmt: skip
+            vac = problem.solve(
+                ks, gi.state.conductivity_W_mK, gi.kapitza_resistance_m2K_W, key="vacuum"
+            )
         gi = gas_interface(gas, tm, P, material.molar_mass_kg_mol)
-        sol = problem.solve(ks, gi.state.conductivity_W_mK, gi.kapitza_resistance_m2K_W,
-                            key="gas")  # fmt: skip
+        sol = problem.solve(ks, gi.state.conductivity_W_mK, gi.kapitza_resistance_m2K_W, key="gas")
         cases.append(
             ConductivityCase(
                 temperature_K=T,
@@ -116,7 +116,7 @@ def cube_conductivity(
                 flux_imbalance=max(sol.flux_imbalance, vac.flux_imbalance),
                 iterations=sol.iterations + vac.iterations,
                 solve_time_s=sol.solve_time_s + vac.solve_time_s,
-            )  # fmt: skip
+            )
         )
     return _result(geometry, m, problem, cases, t0, t1), problem
 
@@ -137,12 +137,18 @@ def plain_conductivity(
     sol = problem.solve(k_s, k_g, kapitza_resistance_m2K_W)
     vac = problem.solve(k_s, 0.0, None, key="vacuum")
     case = ConductivityCase(
-        temperature_K=float("nan"), pressure_Pa=float("nan"), k_sg_W_mK=sol.k_W_mK,
-        k_s_W_mK=vac.k_W_mK, k_g_W_mK=sol.k_W_mK - vac.k_W_mK, solid_conductivity_W_mK=k_s,
-        gas_conductivity_W_mK=k_g, kapitza_resistance_m2K_W=kapitza_resistance_m2K_W,
+        temperature_K=float("nan"),
+        pressure_Pa=float("nan"),
+        k_sg_W_mK=sol.k_W_mK,
+        k_s_W_mK=vac.k_W_mK,
+        k_g_W_mK=sol.k_W_mK - vac.k_W_mK,
+        solid_conductivity_W_mK=k_s,
+        gas_conductivity_W_mK=k_g,
+        kapitza_resistance_m2K_W=kapitza_resistance_m2K_W,
         flux_imbalance=max(sol.flux_imbalance, vac.flux_imbalance),
-        iterations=sol.iterations + vac.iterations, solve_time_s=sol.solve_time_s + vac.solve_time_s,
-    )  # fmt: skip
+        iterations=sol.iterations + vac.iterations,
+        solve_time_s=sol.solve_time_s + vac.solve_time_s,
+    )
     problem.solve(k_s, k_g, kapitza_resistance_m2K_W)  # leave the gas solution as the last field
     return _result(geometry, m, problem, [case], t0, t1), problem
 
@@ -155,11 +161,17 @@ def _result(g, m, problem, cases, t0, t1) -> ConductivityResult:
         solid_fraction=g.solid_fraction_estimate(),
         n_spheres=int(len(g.radii_D)),
         n_contacts=int(len(g.contacts)),
-        neck_radius_mean_m=float(np.mean(g.neck_radii_D) * g.diameter_m) if len(g.contacts) else 0.0,
+        neck_radius_mean_m=float(np.mean(g.neck_radii_D) * g.diameter_m)
+        if len(g.contacts)
+        else 0.0,
         max_nudge_D=g.max_nudge_D,
         n_elements=m.n_elements,
         n_nodes=int(m.points.shape[1]),
         cases=cases,
-        timings_s={**m.timings_s, "assembly": problem.assembly_time_s,
-                   "solves": time.perf_counter() - t1, "total": time.perf_counter() - t0},
-    )  # fmt: skip
+        timings_s={
+            **m.timings_s,
+            "assembly": problem.assembly_time_s,
+            "solves": time.perf_counter() - t1,
+            "total": time.perf_counter() - t0,
+        },
+    )

@@ -195,10 +195,28 @@ class PourSimulation:
 
     def _forces(self) -> None:
         kernels.compute_forces(
-            self.x, self.v, self.w, self.radius, self.mass, self.n, self.start, self.nbr,
-            self.hist, self.bounds, self.fbuf, self.tbuf, self.law.law, self.p, self.p_wall,
-            self.box, self.z_bottom, self.v_wall, self.whist, self.dt, self.config.rolling_friction,
-        )  # fmt: skip
+            self.x,
+            self.v,
+            self.w,
+            self.radius,
+            self.mass,
+            self.n,
+            self.start,
+            self.nbr,
+            self.hist,
+            self.bounds,
+            self.fbuf,
+            self.tbuf,
+            self.law.law,
+            self.p,
+            self.p_wall,
+            self.box,
+            self.z_bottom,
+            self.v_wall,
+            self.whist,
+            self.dt,
+            self.config.rolling_friction,
+        )
 
     def _steps(self, n_steps: int) -> None:
         """Advance ``n_steps`` velocity-Verlet steps (the list is rebuilt when needed)."""
@@ -211,8 +229,9 @@ class PourSimulation:
             amp = c.shake_amplitude_D * c.diameter_m
             omega = sqrt(c.shake_acceleration_g * 9.81 / amp)
         for _ in range(n_steps):
-            kernels.kick(self.v, self.w, self.fbuf, self.tbuf, self.mass, self.inertia, self.n,
-                         half, g)  # fmt: skip
+            kernels.kick(
+                self.v, self.w, self.fbuf, self.tbuf, self.mass, self.inertia, self.n, half, g
+            )
             dmax = kernels.drift(self.x, self.v, self.n, self.dt, self.x_ref)
             self.t += self.dt
             self.step += 1
@@ -224,8 +243,9 @@ class PourSimulation:
             if dmax > 0.5 * self.skin:
                 self._rebuild()
             self._forces()
-            kernels.kick(self.v, self.w, self.fbuf, self.tbuf, self.mass, self.inertia, self.n,
-                         half, g)  # fmt: skip
+            kernels.kick(
+                self.v, self.w, self.fbuf, self.tbuf, self.mass, self.inertia, self.n, half, g
+            )
         self.timings["steps"] += time.perf_counter() - t0
 
     def energy_ratio(self) -> tuple[float, float]:
@@ -258,14 +278,44 @@ class PourSimulation:
         self._steps(n_steps)
 
     # ------------------------------------------------------------------ restart
-    _ARRAYS = ("x", "v", "w", "whist", "radius", "diameters", "mass", "inertia", "start", "nbr",
-               "hist", "x_ref", "bounds", "fbuf", "tbuf")  # fmt: skip
-    _SCALARS = ("n", "t", "step", "z_bottom", "v_wall", "phase", "next_insert_t", "last_insert_t",
-                "settle_chunks", "shake_start_t", "rebuilds", "particle_steps")  # fmt: skip
+    _ARRAYS = (
+        "x",
+        "v",
+        "w",
+        "whist",
+        "radius",
+        "diameters",
+        "mass",
+        "inertia",
+        "start",
+        "nbr",
+        "hist",
+        "x_ref",
+        "bounds",
+        "fbuf",
+        "tbuf",
+    )
+    _SCALARS = (
+        "n",
+        "t",
+        "step",
+        "z_bottom",
+        "v_wall",
+        "phase",
+        "next_insert_t",
+        "last_insert_t",
+        "settle_chunks",
+        "shake_start_t",
+        "rebuilds",
+        "particle_steps",
+    )
 
     def _fingerprint(self) -> str:
-        return json.dumps({"config": asdict(self.config), "material": asdict(self.material)},
-                          sort_keys=True, default=str)  # fmt: skip
+        return json.dumps(
+            {"config": asdict(self.config), "material": asdict(self.material)},
+            sort_keys=True,
+            default=str,
+        )
 
     def save_restart(self, path: str | Path) -> None:
         """Write the full state atomically (a killed run resumes from it)."""
@@ -277,8 +327,11 @@ class PourSimulation:
         meta["n_threads"] = self.n_threads
         with atomic_path(path) as tmp:
             with open(tmp, "wb") as fh:
-                np.savez(fh, meta=json.dumps(meta, default=str),
-                         **{k: getattr(self, k) for k in self._ARRAYS})  # fmt: skip
+                np.savez(
+                    fh,
+                    meta=json.dumps(meta, default=str),
+                    **{k: getattr(self, k) for k in self._ARRAYS},
+                )
 
     def load_restart(self, path: str | Path) -> bool:
         """Resume from ``path`` if it exists and belongs to the same setup; True if resumed."""
@@ -314,8 +367,14 @@ class PourSimulation:
         wall0 = time.perf_counter()
         last_save = wall0
         show = sys.stderr.isatty() if progress is None else progress
-        bar = tqdm(total=c.n_particles, initial=self.n, desc="pour", unit="particles",
-                   disable=not show, file=sys.stderr)  # fmt: skip
+        bar = tqdm(
+            total=c.n_particles,
+            initial=self.n,
+            desc="pour",
+            unit="particles",
+            disable=not show,
+            file=sys.stderr,
+        )
         d = c.diameter_m
         z_ins = c.box_D[2] * d
         v0 = c.inflow_speed_m_s

@@ -19,8 +19,12 @@ def write_csv(packing: Packing, path: str | Path) -> Path:
         with open(tmp, "w") as fh:
             fh.write("# box_m {:.10g} {:.10g} {:.10g}\n".format(*packing.box_m))
             fh.write("id,x,y,z,radius\n")
-            np.savetxt(fh, np.column_stack([ids, x, r]), delimiter=",",
-                       fmt=["%d", "%.10g", "%.10g", "%.10g", "%.10g"])  # fmt: skip
+            np.savetxt(
+                fh,
+                np.column_stack([ids, x, r]),
+                delimiter=",",
+                fmt=["%d", "%.10g", "%.10g", "%.10g", "%.10g"],
+            )
     return Path(path)
 
 
@@ -58,8 +62,11 @@ def write_dump(packing: Packing, path: str | Path, timestep: int = 0) -> Path:
     with atomic_path(path) as tmp:
         with open(tmp, "w") as fh:
             fh.write(head)
-            np.savetxt(fh, np.column_stack([ids, np.ones_like(ids), x, r]),
-                       fmt=["%d", "%d", "%.10g", "%.10g", "%.10g", "%.10g"])  # fmt: skip
+            np.savetxt(
+                fh,
+                np.column_stack([ids, np.ones_like(ids), x, r]),
+                fmt=["%d", "%d", "%.10g", "%.10g", "%.10g", "%.10g"],
+            )
     return Path(path)
 
 

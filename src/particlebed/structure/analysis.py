@@ -36,8 +36,10 @@ class StructureReport:
         for k in ("profiles", "rdf_r_D", "rdf_g"):
             d.pop(k)
         if arrays:
-            d["profiles"] = {k: {"position_m": v[0].tolist(), "density": v[1].tolist()}
-                             for k, v in self.profiles.items()}  # fmt: skip
+            d["profiles"] = {
+                k: {"position_m": v[0].tolist(), "density": v[1].tolist()}
+                for k, v in self.profiles.items()
+            }
             d["rdf"] = {"r_D": self.rdf_r_D.tolist(), "g": self.rdf_g.tolist()}
         return d
 

@@ -18,8 +18,13 @@ def plot_profiles(report: StructureReport, path: str | Path, label: str = "") ->
     for ax, key in zip(axes, ("x", "y", "z"), strict=True):
         pos, phi = report.profiles[key]
         ax.plot(pos / d, phi, lw=0.9)
-        ax.axhline(report.bulk_packing_density, color="C3", ls="--", lw=0.8,
-                   label=f"bulk {report.bulk_packing_density:.3f}")  # fmt: skip
+        ax.axhline(
+            report.bulk_packing_density,
+            color="C3",
+            ls="--",
+            lw=0.8,
+            label=f"bulk {report.bulk_packing_density:.3f}",
+        )
         ax.set_xlabel(f"{key} / D")
         ax.set_ylim(0, 1.0)
     axes[0].set_ylabel("packing density")
