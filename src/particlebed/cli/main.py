@@ -8,7 +8,7 @@ from particlebed import __version__
 from particlebed.errors import ParameterError
 
 # Subcommand modules, each with add_parser(subparsers) and run(args) -> int.
-SUBCOMMANDS = ("props", "model", "pack", "thw")
+SUBCOMMANDS = ("props", "model", "pack", "conductivity", "thw")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -36,7 +36,13 @@ def _attach_negative_values(argv: list[str]) -> list[str]:
     """
     out: list[str] = []
     for tok in argv:
-        if out and _NEGATIVE_VALUE.match(tok) and out[-1].startswith("--") and "=" not in out[-1]:
+        prev = out[-1] if out else ""
+        if (
+            _NEGATIVE_VALUE.match(tok)
+            and prev.startswith("-")
+            and not _NEGATIVE_VALUE.match(prev)
+            and "=" not in prev
+        ):
             out[-1] = f"{out[-1]}={tok}"
         else:
             out.append(tok)

@@ -103,7 +103,6 @@ def set_necks(
     the input. Returns the new centres, the largest displacement and the number of widened gaps.
     """
     x0 = x.copy()
-    n = len(r)
     if len(contacts) == 0:
         return x0, 0.0, 0
     target = np.array(
@@ -114,42 +113,9 @@ def set_necks(
     pairs = contacts
     tgt = target
     for _ in range(5):  # add gaps that the nudging closes, then re-solve
-
-        def fun(flat, pairs=pairs, tgt=tgt):
-            y = flat.reshape(n, 3)
-            d = np.linalg.norm(y[pairs[:, 0]] - y[pairs[:, 1]], axis=1)
-            return np.concatenate([d - tgt, anchor_weight * (flat - x0.ravel())])
-
-        def jac(flat, pairs=pairs):
-            y = flat.reshape(n, 3)
-            diff = y[pairs[:, 0]] - y[pairs[:, 1]]
-            u = diff / np.linalg.norm(diff, axis=1)[:, None]
-            m = len(pairs)
-            rows = np.repeat(np.arange(m), 6)
-            cols = np.concatenate(
-                [3 * pairs[:, [0]] + np.arange(3), 3 * pairs[:, [1]] + np.arange(3)], axis=1
-            ).ravel()
-            vals = np.concatenate([u, -u], axis=1).ravel()
-            top = coo_matrix((vals, (rows, cols)), shape=(m, 3 * n))
-            reg = coo_matrix(
-                (np.full(3 * n, anchor_weight), (np.arange(3 * n) + m, np.arange(3 * n))),
-                shape=(m + 3 * n, 3 * n),
-            )
-            top.resize((m + 3 * n, 3 * n))
-            return (top + reg).tocsr()
-
-        sol = least_squares(
-            fun,
-            x.ravel(),
-            jac=jac,
-            method="trf",
-            x_scale=1.0,
-            xtol=1e-15,
-            ftol=1e-15,
-            gtol=1e-15,
-            max_nfev=200,
-        )
-        x = sol.x.reshape(n, 3)
+        # anchored least squares; re-anchoring on the result removes the anchor's bias
+        for _ in range(3):
+            x = _fit_distances(x, x.copy(), pairs, tgt, anchor_weight)
         all_pairs, gap = _pairs(x, r, min_gap)
         close = [
             k
@@ -165,6 +131,40 @@ def set_necks(
         pairs = np.vstack([pairs, extra])
         tgt = np.concatenate([tgt, r[extra[:, 0]] + r[extra[:, 1]] + min_gap])
     return x, float(np.abs(x - x0).max()), widened
+
+
+def _fit_distances(
+    x: np.ndarray, anchor: np.ndarray, pairs: np.ndarray, tgt: np.ndarray, weight: float
+) -> np.ndarray:
+    """Centres with |x_i - x_j| = tgt for the pairs, staying near ``anchor`` (weight)."""
+    n = len(x)
+    m = len(pairs)
+
+    def fun(flat):
+        y = flat.reshape(n, 3)
+        d = np.linalg.norm(y[pairs[:, 0]] - y[pairs[:, 1]], axis=1)
+        return np.concatenate([d - tgt, weight * (flat - anchor.ravel())])
+
+    def jac(flat):
+        y = flat.reshape(n, 3)
+        diff = y[pairs[:, 0]] - y[pairs[:, 1]]
+        u = diff / np.linalg.norm(diff, axis=1)[:, None]
+        rows = np.concatenate([np.repeat(np.arange(m), 6), m + np.arange(3 * n)])
+        cols = np.concatenate(
+            [
+                np.concatenate(
+                    [3 * pairs[:, [0]] + np.arange(3), 3 * pairs[:, [1]] + np.arange(3)], axis=1
+                ).ravel(),
+                np.arange(3 * n),
+            ]
+        )
+        vals = np.concatenate([np.concatenate([u, -u], axis=1).ravel(), np.full(3 * n, weight)])
+        return coo_matrix((vals, (rows, cols)), shape=(m + 3 * n, 3 * n)).tocsr()
+
+    sol = least_squares(
+        fun, x.ravel(), jac=jac, method="trf", xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=200
+    )
+    return sol.x.reshape(n, 3)
 
 
 def _graze_score(x: np.ndarray, r: np.ndarray, contact_points: np.ndarray, lo, hi, eps) -> int:

@@ -48,7 +48,7 @@ class MeshResolution:
 
 #: Named resolutions: ``quick`` for a fast look, ``default``, ``fine`` for convergence checks.
 RESOLUTIONS = {
-    "quick": MeshResolution(far_size_D=0.2, neck_factor=0.5, rim_factor=0.1),
+    "quick": MeshResolution(far_size_D=0.25, neck_factor=0.5, rim_factor=0.25, grading=0.4),
     "default": MeshResolution(),
     "fine": MeshResolution(far_size_D=0.08, neck_factor=0.125, rim_factor=0.02),
 }
@@ -115,59 +115,102 @@ def build_mesh(
         vols = [t for _, t in gmsh.model.getEntities(3)]
         t_geo = time.perf_counter()
         _size_field(g, res)
-        gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
-        gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
-        gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
-        gmsh.option.setNumber("Mesh.Algorithm", 6)
-        gmsh.option.setNumber("Mesh.Algorithm3D", res.algorithm_3d)
-        gmsh.option.setNumber("Mesh.MeshSizeMin", res.min_size_D)
-        gmsh.option.setNumber("Mesh.MeshSizeMax", res.far_size_D)
-        gmsh.model.mesh.generate(3)
+        _generate(res)
         t_mesh = time.perf_counter()
-        tags, coords, _ = gmsh.model.mesh.getNodes()
-        index = np.full(int(tags.max()) + 1, -1, np.int64)
-        index[tags.astype(np.int64)] = np.arange(len(tags))
-        pts = coords.reshape(-1, 3).T.copy()
-        tets, solid = [], []
-        for t in vols:
-            _, etags, enodes = gmsh.model.mesh.getElements(3, t)
-            for en in enodes:
-                conn = index[np.asarray(en, np.int64)].reshape(-1, 4).T
-                tets.append(conn)
-                solid.append(np.full(conn.shape[1], t in solid_tags))
-        tets = np.hstack(tets)
-        solid = np.concatenate(solid)
-        # interface triangles: surfaces bounding both a solid and a gas volume
-        tris = []
-        for _, s in gmsh.model.getEntities(2):
-            up, _ = gmsh.model.getAdjacencies(2, s)
-            kinds = {u in solid_tags for u in up}
-            if len(up) == 2 and kinds == {True, False}:
-                _, _, enodes = gmsh.model.mesh.getElements(2, s)
-                for en in enodes:
-                    tris.append(index[np.asarray(en, np.int64)].reshape(-1, 3).T)
-        interface = np.hstack(tris) if tris else np.zeros((3, 0), np.int64)
+        pts, tets, solid, interface = _extract(vols, solid_tags)
     finally:
         gmsh.model.remove()
+    timings = {
+        "geometry": t_geo - t0,
+        "mesh": t_mesh - t_geo,
+        "extract": time.perf_counter() - t_mesh,
+    }
+    return _finish(pts, tets, solid, interface, L, g.diameter_m, timings)
+
+
+def _generate(res: MeshResolution) -> None:
+    import gmsh
+
+    gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
+    gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
+    gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
+    gmsh.option.setNumber("Mesh.Algorithm", 6)
+    gmsh.option.setNumber("Mesh.Algorithm3D", res.algorithm_3d)
+    gmsh.option.setNumber("Mesh.MeshSizeMin", res.min_size_D)
+    gmsh.option.setNumber("Mesh.MeshSizeMax", res.far_size_D)
+    gmsh.model.mesh.generate(3)
+
+
+def _extract(vols: list[int], solid_tags: set[int]):
+    """Nodes, tetrahedra, solid flags and solid-gas interface triangles of the gmsh model."""
+    import gmsh
+
+    tags, coords, _ = gmsh.model.mesh.getNodes()
+    index = np.full(int(tags.max()) + 1, -1, np.int64)
+    index[tags.astype(np.int64)] = np.arange(len(tags))
+    pts = coords.reshape(-1, 3).T.copy()
+    tets, solid = [], []
+    for t in vols:
+        _, _, enodes = gmsh.model.mesh.getElements(3, t)
+        for en in enodes:
+            conn = index[np.asarray(en, np.int64)].reshape(-1, 4).T
+            tets.append(conn)
+            solid.append(np.full(conn.shape[1], t in solid_tags))
+    tris = []
+    for _, s in gmsh.model.getEntities(2):
+        up, _ = gmsh.model.getAdjacencies(2, s)
+        if len(up) == 2 and {u in solid_tags for u in up} == {True, False}:
+            _, _, enodes = gmsh.model.mesh.getElements(2, s)
+            for en in enodes:
+                tris.append(index[np.asarray(en, np.int64)].reshape(-1, 3).T)
+    interface = np.hstack(tris) if tris else np.zeros((3, 0), np.int64)
+    return pts, np.hstack(tets), np.concatenate(solid), interface
+
+
+def _finish(pts, tets, solid, interface, L, diameter_m, timings) -> CubeMesh:
     tol = 1e-9 * max(L, 1.0)
-    bottom = np.nonzero(np.abs(pts[2]) < tol)[0]
-    top = np.nonzero(np.abs(pts[2] - L) < tol)[0]
     _check_orientation(pts, tets)
     return CubeMesh(
         points=pts,
         tets=tets,
         solid=solid,
         interface=interface,
-        bottom=bottom,
-        top=top,
+        bottom=np.nonzero(np.abs(pts[2]) < tol)[0],
+        top=np.nonzero(np.abs(pts[2] - L) < tol)[0],
         edge_D=L,
-        diameter_m=g.diameter_m,
-        timings_s={
-            "geometry": t_geo - t0,
-            "mesh": t_mesh - t_geo,
-            "extract": time.perf_counter() - t_mesh,
-        },
+        diameter_m=diameter_m,
+        timings_s=timings,
     )
+
+
+def build_layered_mesh(
+    edge_D: float = 1.0, solid_height_D: float = 0.5, size_D: float = 0.1, diameter_m: float = 1.0
+) -> CubeMesh:
+    """Verification mesh: a cube whose lower part (z < solid_height_D) is solid, the rest gas,
+    with one flat interface. Closed form: k = H / (h_s/k_s + R + (H - h_s)/k_g)."""
+    import gmsh
+
+    if not gmsh.isInitialized():
+        gmsh.initialize(interruptible=False)
+    gmsh.option.setNumber("General.Terminal", 0)
+    gmsh.model.add("layers")
+    occ = gmsh.model.occ
+    try:
+        lower = occ.addBox(0, 0, 0, edge_D, edge_D, solid_height_D)
+        upper = occ.addBox(0, 0, solid_height_D, edge_D, edge_D, edge_D - solid_height_D)
+        occ.fragment([(3, lower)], [(3, upper)])
+        occ.synchronize()
+        vols = [t for _, t in gmsh.model.getEntities(3)]
+        solid_tags = set()
+        for t in vols:
+            com = occ.getCenterOfMass(3, t)
+            if com[2] < solid_height_D:
+                solid_tags.add(t)
+        _generate(MeshResolution(far_size_D=size_D, min_size_D=size_D / 4))
+        pts, tets, solid, interface = _extract(vols, solid_tags)
+    finally:
+        gmsh.model.remove()
+    return _finish(pts, tets, solid, interface, edge_D, diameter_m, {})
 
 
 def _size_field(g: CubeGeometry, res: MeshResolution) -> None:
@@ -201,7 +244,7 @@ def _size_field(g: CubeGeometry, res: MeshResolution) -> None:
 
     # necks: points on the neck circle's centre; within 1.2 a the size is neck_factor * a
     cp, radii = g.necks_for_meshing()
-    rims = _rim_curves(cp, radii) if res.rim_factor > 0 else {}
+    rims = _rim_curves(cp, radii) if res.rim_factor > 0 and len(cp) else {}
     if rims:
         # grade towards the neck rim, where the heat flux is singular (a re-entrant edge)
         for key, curves in rims.items():

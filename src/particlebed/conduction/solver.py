@@ -63,6 +63,7 @@ class ConductionProblem:
         has = dup[gt] >= 0
         gt[has] = dup[gt[has]]
         tets[:, gas] = gt
+        self.tets_with_duplicates = tets
         pts = np.hstack([mesh.points, mesh.points[:, iface_nodes]])
         m = MeshTet(pts, tets, validate=False, sort_t=False)
 
@@ -85,6 +86,15 @@ class ConductionProblem:
         self.top = np.concatenate([mesh.top, dup[mesh.top][dup[mesh.top] >= 0]])
         self.assembly_time_s = time.perf_counter() - t0
         self._x_prev: dict[str, np.ndarray] = {}
+
+    @staticmethod
+    def _anchored_nodes(A: sp.csr_matrix, fixed: np.ndarray) -> np.ndarray:
+        """Nodes connected through A to a Dirichlet node; the rest (gas without conduction,
+        solid clusters that touch neither plate) carry no heat and drop out."""
+        from scipy.sparse.csgraph import connected_components
+
+        _, label = connected_components(A, directed=False)
+        return np.isin(label, np.unique(label[fixed]))
 
     @staticmethod
     def _interface_coupling(pts: np.ndarray, tris: np.ndarray, dup: np.ndarray) -> sp.csr_matrix:
@@ -146,7 +156,7 @@ class ConductionProblem:
             bottom, top = self.bottom, self.top
         active = np.ones(n, bool)
         if k_g == 0.0:
-            active &= np.asarray(abs(A).sum(axis=1)).ravel() > 0  # gas-only nodes drop out
+            active = self._anchored_nodes(A, np.concatenate([bottom, top]))
         u = np.zeros(n)
         u[top] = 1.0
         fixed = np.zeros(n, bool)
@@ -177,7 +187,9 @@ class ConductionProblem:
         q_bottom = float(-r[bottom].sum())
         H = self.mesh.edge_D
         k = 0.5 * (q_top + q_bottom) / H
-        imbalance = abs(q_top - q_bottom) / max(abs(q_top), abs(q_bottom), 1e-300)
+        # relative to the flow; a cube that carries no heat (k ~ 0) has no imbalance to speak of
+        scale = max(abs(q_top), abs(q_bottom), 1e-9 * max(k_s, k_g) * H)
+        imbalance = abs(q_top - q_bottom) / scale
         self.last_temperature = u
         return ConductionSolution(
             k_W_mK=k,

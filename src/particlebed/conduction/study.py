@@ -75,14 +75,17 @@ def cube_conductivity(
     temperatures_K: tuple[float, ...] = (300.15,),
     pressures_Pa: tuple[float, ...] = (101325.0,),
     resolution: MeshResolution | None = None,
-    vacuum: str = "0.01torr",
+    vacuum: str = "off",
     mesh: CubeMesh | None = None,
     progress=None,
 ) -> tuple[ConductivityResult, ConductionProblem]:
     """Mesh once, then solve every (T, P) and the vacuum case per T.
 
-    ``vacuum`` is ``"0.01torr"`` (the paper's near-vacuum solve with gas and Kapitza) or
-    ``"off"`` (solid only).
+    ``vacuum`` is ``"off"`` (k_s from the solid alone, the default) or ``"0.01torr"`` (the
+    paper's near-vacuum solve with gas and Kapitza jumps). The 0.01 Torr solve keeps the gas at
+    its continuum conductivity, and gas channels that join the top and bottom plates without
+    crossing an interface carry heat that no temperature jump suppresses: for the simple-cubic
+    cell of 330 um silica this adds 0.0096 W/m K to the solid's 0.0044 (docs/conduction.md).
     """
     t0 = time.perf_counter()
     m = mesh if mesh is not None else build_mesh(geometry, resolution)

@@ -1,0 +1,115 @@
+"""Conduction solver against closed forms and independent analytic results."""
+
+import json
+
+import numpy as np
+import pytest
+
+from particlebed.cli.main import main
+from particlebed.conduction.geometry import lattice_cube, set_necks
+from particlebed.conduction.mesh import MeshResolution, build_layered_mesh, build_mesh
+from particlebed.conduction.solver import ConductionProblem
+from particlebed.physics.bed_models import rayleigh_simple_cubic
+
+
+@pytest.fixture(scope="module")
+def layered():
+    return ConductionProblem(build_layered_mesh(1.0, 0.4, 0.15))
+
+
+@pytest.mark.parametrize("rk", [None, 0.05, 1.0, 20.0])
+def test_slab_with_interface_resistance(layered, rk):
+    """Two layers in series with a contact resistance: k = H / (h_s/k_s + R + h_g/k_g)."""
+    ks, kg = 3.0, 0.2
+    s = layered.solve(ks, kg, rk)
+    assert s.k_W_mK == pytest.approx(1.0 / (0.4 / ks + (rk or 0.0) + 0.6 / kg), rel=1e-9)
+    assert s.flux_imbalance < 1e-8
+
+
+def test_dilute_sc_array_matches_rayleigh():
+    """Non-touching SC array, f = 0.155, ratio 10: Rayleigh's formula (exact to < 0.1 % here).
+    P1 FEM converges from above; the fine mesh is within 0.6 %."""
+    gap = 0.5
+    f = np.pi / 6 / (1 + gap) ** 3
+    ref = rayleigh_simple_cubic(f, 10.0, 1.0)
+    ks = []
+    for size in (0.16, 0.08):
+        m = build_mesh(lattice_cube("sc", 1.0, None, 1, gap_D=gap), MeshResolution(far_size_D=size))
+        s = ConductionProblem(m).solve(10.0, 1.0, None)
+        assert s.flux_imbalance < 1e-6
+        ks.append(s.k_W_mK)
+    assert ks[1] < ks[0]  # converging from above
+    assert ks[1] == pytest.approx(ref, rel=0.006)
+
+
+def test_vacuum_sc_with_necks_tends_to_ks_a_over_r():
+    """Vacuum SC array with small necks: k = k_s a / R (Batchelor & O'Brien 1977) up to a
+    sphere-body correction of order a/R; FEM converges from above as the neck mesh is refined."""
+    a = 0.05
+    ratios = []
+    for rim in (0.25, 0.1):
+        m = build_mesh(
+            lattice_cube("sc", 1.0, None, 1, neck=a),
+            MeshResolution(far_size_D=0.2, neck_factor=0.5, rim_factor=rim),
+        )
+        ratios.append(ConductionProblem(m).solve(1.0, 0.0, None).k_W_mK / a)
+    assert ratios[1] < ratios[0]
+    assert 0.93 < ratios[1] < 1.08
+
+
+def test_necks_are_set_to_the_jkr_radius():
+    """Two overlapping spheres are moved so that their intersection circle has radius a."""
+    x = np.array([[0.0, 0.0, 0.0], [0.98, 0.01, 0.0], [2.5, 0.0, 0.0]])
+    r = np.full(3, 0.5)
+    y, moved, widened = set_necks(x, r, np.array([[0, 1]]), np.array([0.003]), 0.005)
+    d = np.linalg.norm(y[1] - y[0])
+    assert np.sqrt(0.25 - (d / 2) ** 2) == pytest.approx(0.003, rel=1e-6)
+    assert moved < 0.02 and widened == 0
+
+
+def test_cli_verification_mode(tmp_path, capsys):
+    out = tmp_path / "c"
+    assert (
+        main(
+            [
+                "conductivity",
+                "--lattice",
+                "sc",
+                "-D",
+                "1e-3",
+                "--cells",
+                "1",
+                "--gap",
+                "0.5",
+                "--ks",
+                "10",
+                "--kg",
+                "1",
+                "--no-kapitza",
+                "--resolution",
+                "quick",
+                "--out",
+                str(out),
+                "--json",
+            ]
+        )
+        == 0
+    )
+    d = json.loads(capsys.readouterr().out)
+    for key in ("k_sg_W_mK", "k_s_W_mK", "k_g_W_mK", "flux_imbalance", "n_elements", "timings_s"):
+        assert key in d
+    assert d["flux_imbalance"] < 5e-3
+    assert d["k_sg_W_mK"] == pytest.approx(
+        rayleigh_simple_cubic(np.pi / 6 / 1.5**3, 10, 1), rel=0.03
+    )
+    assert (out / "temperature.vtu").stat().st_size > 1000
+    assert (out / "midplane.png").stat().st_size > 1000
+    import meshio
+
+    mesh = meshio.read(out / "temperature.vtu")
+    assert "temperature_K" in mesh.point_data and "heat_flux_W_m2" in mesh.cell_data
+
+
+def test_cli_bad_input(capsys):
+    assert main(["conductivity", "--lattice", "sc", "-D", "330e-6", "-P", "-5torr"]) == 2
+    assert "pressure" in capsys.readouterr().err
