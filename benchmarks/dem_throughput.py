@@ -1,0 +1,51 @@
+"""DEM throughput on a settled bed: particle-steps per second (numba engine).
+
+    python benchmarks/dem_throughput.py [PACKING.csv] [--steps 20000]
+
+Loads a settled packing (default: pours a 330 um paper bed first), continues it for a fixed
+number of steps at the softened modulus and prints particle-steps/s. Compare with LIGGGHTS'
+in.speed deck on the same bed (see BENCHMARKS.md).
+"""
+
+import argparse
+import time
+
+import numpy as np
+
+from particlebed.dem import PackingConfig, PourSimulation
+from particlebed.io.packing import read_csv
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("packing", nargs="?", default="runs/p330/packing.csv")
+    ap.add_argument("--steps", type=int, default=20000)
+    ap.add_argument("--softening", type=float, default=1000.0)
+    args = ap.parse_args()
+    pk = read_csv(args.packing)
+    d = pk.mean_diameter_m
+    cfg = PackingConfig(
+        diameter_m=d,
+        n_particles=pk.n_particles,
+        box_D=tuple(b / d for b in pk.box_m),
+        softening=args.softening,
+    )
+    sim = PourSimulation(cfg)
+    sim.place(pk.positions_m)
+    sim.advance(200)  # JIT warm-up
+    t0 = time.perf_counter()
+    sim.advance(args.steps)
+    wall = time.perf_counter() - t0
+    rate = args.steps * pk.n_particles / wall
+    ke, vmax = sim.energy_ratio()
+    print(
+        f"N = {pk.n_particles}, {args.steps} steps, dt = {sim.dt:.3g} s: {wall:.1f} s, "
+        f"{rate:.3g} particle-steps/s (threads {sim.n_threads}, list rebuilds {sim.rebuilds},"
+        f" KE ratio {ke:.2e})"
+    )
+    contacts = 2 * np.count_nonzero(np.any(sim.hist != 0, axis=1)) / pk.n_particles
+    print(f"contacts per particle ~ {contacts:.2f}")
+
+
+if __name__ == "__main__":
+    main()

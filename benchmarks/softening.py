@@ -1,0 +1,58 @@
+"""Stiffness-scaling validation: bulk density and coordination number against the softening
+factor, for the cohesion rescaling rules (docs/dem.md).
+
+    python benchmarks/softening.py --diameter 330e-6 --factors 300 1000 3000 --rule energy
+"""
+
+import argparse
+import json
+
+from particlebed.dem import PackingConfig, pour
+from particlebed.structure import analyze_packing
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--diameter", type=float, default=330e-6)
+    ap.add_argument("--factors", type=float, nargs="+", default=[300.0, 1000.0, 3000.0])
+    ap.add_argument("--rule", default="energy")
+    ap.add_argument("--particles", type=int, default=1200)
+    ap.add_argument("--box", type=float, nargs=3, default=[8.0, 8.0, 16.0])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1])
+    args = ap.parse_args()
+    rows = []
+    for s in args.factors:
+        for seed in args.seeds:
+            cfg = PackingConfig(
+                diameter_m=args.diameter,
+                n_particles=args.particles,
+                box_D=tuple(args.box),
+                softening=s,
+                cohesion_rule=args.rule,
+                seed=seed,
+            )
+            res = pour(cfg, progress=False)
+            rep = analyze_packing(res.packing)
+            rows.append(
+                dict(
+                    softening=s,
+                    seed=seed,
+                    rule=args.rule,
+                    bulk=rep.bulk_packing_density,
+                    bed=rep.bed_packing_density,
+                    cn=rep.coordination_number,
+                    wall_s=res.wall_time_s,
+                )
+            )
+            print(json.dumps(rows[-1]), flush=True)
+    print("| softening | seed | rule | bulk density | bed density | CN | wall (s) |")
+    print("|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(
+            f"| {r['softening']:g} | {r['seed']} | {r['rule']} | {r['bulk']:.4f} | "
+            f"{r['bed']:.4f} | {r['cn']:.3f} | {r['wall_s']:.0f} |"
+        )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,194 @@
+"""Scale-out and side-by-side path: the same pour run by LIGGGHTS 3.8 (Debian package).
+
+:func:`write_deck` turns a :class:`PackingConfig` into a LIGGGHTS input (``gran model hertz
+tangential history cohesion sjkr``, walls, stream insertion through the top plane, settling
+loop on KE/(N m g D)); :func:`make_packing_liggghts` runs it with mpirun, reads the final dump
+and writes the same outputs as the numba engine.
+"""
+
+import shutil
+import subprocess
+import time
+from dataclasses import replace
+from math import pi
+from pathlib import Path
+
+from particlebed.dem.config import PackingConfig
+from particlebed.dem.engine import PourResult
+from particlebed.dem.scaling import COHESION_RULES, rayleigh_time
+from particlebed.errors import ParameterError
+from particlebed.physics.solid import SolidMaterial, silica
+
+
+def write_deck(config: PackingConfig, material: SolidMaterial, folder: Path) -> Path:
+    """Write ``in.particlebed`` and the insertion face STL into ``folder``."""
+    c, m = config, material
+    d = c.diameter_m
+    lx, ly, lz = (v * d for v in c.box_D)
+    e_dem = m.youngs_modulus_Pa / c.softening
+    t_r = rayleigh_time(d / 2, m.density_kg_m3, e_dem, m.poisson_ratio)
+    dt = c.dt_fraction * t_r
+    kc = c.cohesion_a * d ** (-c.cohesion_b) * (1 / c.softening) ** COHESION_RULES[c.cohesion_rule]
+    vp = pi / 6 * d**3
+    ext = 2 * d
+    rate = c.inflow_fraction * lx * ly * c.inflow_speed_m_s / vp
+    t_ins = c.n_particles / rate + ext / c.inflow_speed_m_s
+    g = c.gravity_m_s2
+    v0 = c.inflow_speed_m_s
+    t_fall = (-v0 + (v0 * v0 + 2 * g * lz) ** 0.5) / g
+    n_fill = int((t_ins + t_fall) / dt) + 1
+    n_chunk = int(2 * (d / g) ** 0.5 / dt) + 1
+    mp = m.density_kg_m3 * vp
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "face.stl").write_text(
+        "solid face\n"
+        + "".join(
+            f"facet normal 0 0 -1\nouter loop\nvertex {a}\nvertex {b}\nvertex {cc}\nendloop\n"
+            "endfacet\n"
+            for a, b, cc in (
+                ("0 0 0", f"{lx} {ly} 0", f"{lx} 0 0"),
+                ("0 0 0", f"0 {ly} 0", f"{lx} {ly} 0"),
+            )
+        )
+        + "endsolid face\n"
+    )
+    wall = "model hertz tangential history" + (" cohesion sjkr" if c.wall_cohesion else "")
+    radius = (
+        f"radius constant {d / 2}"
+        if c.diameter_std_m <= 0
+        else f"radius gaussian number {d / 2} {c.diameter_std_m / 2}"
+    )
+    deck = f"""# written by particlebed for the side-by-side run of PackingConfig (seed {c.seed})
+atom_style granular
+atom_modify map array
+boundary m m m
+newton off
+communicate single vel yes
+processors * 1 1
+units si
+region domain block 0 {lx} 0 {ly} 0 {lz + ext + d} units box
+create_box 1 domain
+neighbor {c.skin_D * d} bin
+neigh_modify delay 0
+hard_particles yes
+fix m1 all property/global youngsModulus peratomtype {e_dem}
+fix m2 all property/global poissonsRatio peratomtype {m.poisson_ratio}
+fix m3 all property/global coefficientRestitution peratomtypepair 1 {m.restitution}
+fix m4 all property/global coefficientFriction peratomtypepair 1 {m.friction}
+fix m5 all property/global cohesionEnergyDensity peratomtypepair 1 {kc}
+pair_style gran model hertz tangential history cohesion sjkr
+pair_coeff * *
+timestep {dt}
+fix gravi all gravity {g} vector 0.0 0.0 -1.0
+fix wx0 all wall/gran {wall} primitive type 1 xplane 0.0
+fix wx1 all wall/gran {wall} primitive type 1 xplane {lx}
+fix wy0 all wall/gran {wall} primitive type 1 yplane 0.0
+fix wy1 all wall/gran {wall} primitive type 1 yplane {ly}
+fix wz0 all wall/gran {wall} primitive type 1 zplane 0.0
+fix pts1 all particletemplate/sphere 15485863 atom_type 1 volume_limit 1e-20 density constant \
+{m.density_kg_m3} {radius}
+fix pdd1 all particledistribution/discrete 15485867 1 pts1 1.0
+fix insface all mesh/surface/planar file face.stl type 1 move 0.0 0.0 {lz}
+fix ins all insert/stream seed {c.seed % 2147483647 or 1} distributiontemplate pdd1 \
+nparticles {c.n_particles} vel constant 0.0 0.0 -{v0} particlerate {rate} maxattempt 200 \
+overlapcheck yes all_in yes insertion_face insface extrude_length {ext}
+fix integr all nve/sphere
+compute kec all ke
+compute cn all contact/atom
+variable kenorm equal c_kec/(atoms*{mp}*{g}*{d}+1e-300)
+thermo_style custom step atoms ke v_kenorm cpu
+thermo {max(n_fill // 20, 1)}
+thermo_modify lost ignore norm no
+run {n_fill}
+unfix ins
+variable ichunk loop {c.max_settle_chunks}
+label settle
+run {n_chunk}
+print "SETTLE chunk ${{ichunk}} kenorm ${{kenorm}}"
+if "${{kenorm}} < {c.ke_tolerance}" then "jump SELF settled"
+next ichunk
+jump SELF settle
+label settled
+dump dfin all custom 1 final.dump id type x y z radius vx vy vz c_cn
+dump_modify dfin sort id
+run 0
+print "DONE step=$(step) atoms=$(atoms)"
+"""
+    path = folder / "in.particlebed"
+    path.write_text(deck)
+    return path
+
+
+def make_packing_liggghts(
+    config: PackingConfig,
+    out_dir: str | Path,
+    material: SolidMaterial | None = None,
+    progress: bool | None = None,
+    ranks: int = 2,
+) -> tuple[PourResult, object]:
+    """Run the pour in LIGGGHTS and write the numba engine's outputs from its final dump."""
+    from particlebed.io.atomic import write_json
+    from particlebed.io.packing import read_dump, write_csv, write_dump, write_vtp
+    from particlebed.packing import summary
+    from particlebed.structure import analyze_packing
+    from particlebed.visuals.structure import plot_profiles
+
+    exe = shutil.which("liggghts")
+    if exe is None:
+        raise ParameterError(
+            "engine", "liggghts", "an installed LIGGGHTS (apt-get install liggghts) or numba"
+        )
+    mat = material if material is not None else silica()
+    out = Path(out_dir)
+    work = out / "liggghts"
+    write_deck(config, mat, work)
+    cmd = [
+        "mpirun",
+        "--allow-run-as-root",
+        "--oversubscribe",
+        "-np",
+        str(ranks),
+        exe,
+        "-in",
+        "in.particlebed",
+    ]
+    t0 = time.perf_counter()
+    with open(work / "log.out", "w") as log:
+        proc = subprocess.run(cmd, cwd=work, stdout=log, stderr=subprocess.STDOUT)
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0 or not (work / "final.dump").is_file():
+        raise RuntimeError(f"LIGGGHTS failed (exit {proc.returncode}); see {work / 'log.out'}")
+    dumped = read_dump(work / "final.dump")
+    d = config.diameter_m
+    packing = replace(dumped, box_m=tuple(v * d for v in config.box_D))
+    steps = 0
+    for line in (work / "log.out").read_text().splitlines():
+        if line.startswith("DONE step="):
+            steps = int(line.split("=")[1].split()[0])
+    e_dem = mat.youngs_modulus_Pa / config.softening
+    t_r = rayleigh_time(d / 2, mat.density_kg_m3, e_dem, mat.poisson_ratio)
+    result = PourResult(
+        packing=packing,
+        settled=True,
+        steps=steps,
+        simulated_time_s=steps * config.dt_fraction * t_r,
+        wall_time_s=wall,
+        particle_steps_per_s=float("nan"),
+        dt_s=config.dt_fraction * t_r,
+        rayleigh_time_s=t_r,
+        youngs_modulus_dem_Pa=e_dem,
+        cohesion_energy_density_J_m3=float("nan"),
+        kinetic_energy_ratio=float("nan"),
+        max_speed_m_s=float("nan"),
+        n_lost=config.n_particles - packing.n_particles,
+        timings_s={"liggghts": wall},
+    )
+    report = analyze_packing(packing)
+    write_csv(packing, out / "packing.csv")
+    write_dump(packing, out / "packing.dump", timestep=steps)
+    write_vtp(packing, out / "packing.vtp")
+    plot_profiles(report, out / "profiles.png")
+    data = summary(config, mat, result, report)
+    data["engine"] = "liggghts"
+    write_json(out / "summary.json", data)
+    return result, report

@@ -1,0 +1,281 @@
+"""End-to-end study: packing -> cube -> k_sg, k_s, k_g -> k_r -> k_eff over T, P and structures
+(behind `particlebed run` and `particlebed reproduce`).
+
+Every structure is a task whose per-condition results are written atomically to
+``cases/<structure>_<D>um_<T>K_<P>Pa.json`` as soon as they are solved; a killed run resumes
+with the conditions still missing. ``results.csv`` / ``results.json`` are written at the end.
+"""
+
+import json
+import sys
+import time
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from particlebed.config import _list_of, _text, build_section, param, validate
+from particlebed.errors import ParameterError
+from particlebed.io.atomic import write_json
+from particlebed.units import parse_length, parse_pressure, parse_temperature
+
+TORR = 101325.0 / 760.0
+COLUMNS = (
+    "structure",
+    "diameter_m",
+    "temperature_K",
+    "pressure_Pa",
+    "packing_density",
+    "coordination_number",
+    "k_sg_W_mK",
+    "k_s_W_mK",
+    "k_g_W_mK",
+    "k_r_W_mK",
+    "k_eff_W_mK",
+    "k_zbs_W_mK",
+    "flux_imbalance",
+    "n_elements",
+    "seed",
+)
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """One bed over a grid of conditions (TOML sections [bed], [conditions], [conduction])."""
+
+    diameter_m: float = param(330e-6, "m", 1e-7, 0.1, parse=parse_length)
+    solid: str = param("silica", parse=_text)
+    gas: str = param("N2", parse=_text)
+    emissivity: float | None = param(None, "", 0.0, 1.0, low_inclusive=False)
+    temperatures_K: tuple = param((300.15,), "K", 100.0, 2000.0, parse=_list_of(parse_temperature))
+    pressures_Pa: tuple = param((101325.0,), "Pa", 1e-4, 1e7, parse=_list_of(parse_pressure))
+    structures: tuple = param(("dem", "sc"), parse=_list_of(_text))
+    edge_D: float = param(4.0, "D", 1.0, 10.0)
+    sc_cells: int = param(4, "", 1, 8, parse=lambda v, p: int(float(v)))
+    resolution: str = param("default", parse=_text)
+    vacuum: str = param("off", parse=_text)
+
+    def __post_init__(self) -> None:
+        validate(self)
+        bad = [s for s in self.structures if s not in ("dem", "sc", "bcc", "fcc")]
+        if bad:
+            raise ParameterError("structures", bad, "dem, sc, bcc, fcc")
+        from particlebed.conduction.mesh import RESOLUTIONS
+
+        if self.resolution not in RESOLUTIONS:
+            raise ParameterError("resolution", self.resolution, ", ".join(RESOLUTIONS))
+        if self.vacuum not in ("off", "0.01torr"):
+            raise ParameterError("vacuum", self.vacuum, "off or 0.01torr")
+
+
+def load_study(path: str | Path | None, overrides: dict | None = None):
+    """(StudyConfig, PackingConfig) from a TOML file with [bed], [conditions], [conduction],
+    [dem] sections; the bed's diameter is passed on to the DEM."""
+    from particlebed.config import load_toml
+    from particlebed.dem import PackingConfig
+
+    data = load_toml(path) if path else {}
+    known = {"bed", "conditions", "conduction", "dem"}
+    unknown = set(data) - known
+    if unknown:
+        raise ParameterError("config sections", sorted(unknown), ", ".join(sorted(known)))
+    flat = {**data.get("bed", {}), **data.get("conditions", {}), **data.get("conduction", {})}
+    study = build_section(StudyConfig, flat, overrides or {}, "bed/conditions/conduction")
+    dem = build_section(
+        PackingConfig, {**data.get("dem", {}), "diameter_m": study.diameter_m}, None, "dem"
+    )
+    return study, dem
+
+
+@dataclass(frozen=True)
+class StudyResult:
+    rows: list[dict]
+    structures: dict = field(default_factory=dict)
+    timings_s: dict = field(default_factory=dict)
+
+
+def _case_name(structure: str, d: float, T: float, P: float, seed: int) -> str:
+    return f"{structure}_{d * 1e6:.4g}um_s{seed}_{T:.2f}K_{P:.6g}Pa.json"
+
+
+def run_study(
+    study: StudyConfig,
+    dem_config,
+    out_dir: str | Path,
+    progress: bool | None = None,
+    packing_progress: bool | None = None,
+) -> StudyResult:
+    """Run every structure of ``study`` over its (T, P) grid; see module docstring."""
+    from tqdm import tqdm
+
+    from particlebed.conduction.geometry import cube_from_packing, lattice_cube
+    from particlebed.conduction.mesh import RESOLUTIONS
+    from particlebed.conduction.study import cube_conductivity
+    from particlebed.physics.bed_models import zbs_modified_mean_free_path, zehner_bauer_schlunder
+    from particlebed.physics.gas import gas_interface
+    from particlebed.physics.radiation import radiative_conductivity
+    from particlebed.physics.solid import load_material
+
+    out = Path(out_dir)
+    cases = out / "cases"
+    cases.mkdir(parents=True, exist_ok=True)
+    mat = load_material(study.solid)
+    for T in study.temperatures_K:
+        mat.conductivity(T + 0.5)
+        for P in study.pressures_Pa:
+            gas_interface(study.gas, T + 0.5, P, mat.molar_mass_kg_mol)  # validates, cached
+    eps = study.emissivity if study.emissivity is not None else mat.emissivity
+    d = study.diameter_m
+    res = RESOLUTIONS[study.resolution]
+    timings: dict[str, float] = {}
+    structures: dict[str, dict] = {}
+    rows: list[dict] = []
+    conds = [(T, P) for T in study.temperatures_K for P in study.pressures_Pa]
+    show = progress if progress is not None else sys.stderr.isatty()
+    for structure in study.structures:
+        seed = dem_config.seed if structure == "dem" else 0
+        todo = [
+            (T, P) for T, P in conds if not (cases / _case_name(structure, d, T, P, seed)).is_file()
+        ]
+        info_path = out / f"structure_{structure}_s{seed}.json"
+        if structure == "dem":
+            pack_dir = out / f"packing_{d * 1e6:.4g}um_s{seed}"
+            t0 = time.perf_counter()
+            if (pack_dir / "summary.json").is_file():
+                from particlebed.io.packing import read_csv
+
+                packing = read_csv(pack_dir / "packing.csv")
+                summ = json.loads((pack_dir / "summary.json").read_text())
+            else:
+                from particlebed.packing import make_packing
+
+                make_packing(dem_config, pack_dir, mat, progress=packing_progress)
+                from particlebed.io.packing import read_csv
+
+                packing = read_csv(pack_dir / "packing.csv")
+                summ = json.loads((pack_dir / "summary.json").read_text())
+            timings["dem"] = timings.get("dem", 0.0) + time.perf_counter() - t0
+            density = summ["bulk_packing_density"]
+            cn = summ["coordination_number"]
+            geom = cube_from_packing(packing, mat, study.edge_D) if todo else None
+        else:
+            geom = lattice_cube(structure, d, mat, study.sc_cells)
+            from particlebed.structure.lattice import lattice_solid_fraction
+
+            density = lattice_solid_fraction(structure)
+            cn = {"sc": 6, "bcc": 8, "fcc": 12}[structure]
+        structures[structure] = {"packing_density": density, "coordination_number": cn}
+        if structure == "dem":
+            structures[structure]["bed_packing_density"] = summ["bed_packing_density"]
+        if todo:
+            t0 = time.perf_counter()
+            label = f"{structure} conditions"
+
+            def bar(it, label=label):
+                return tqdm(it, desc=label, disable=show is False, file=sys.stderr)
+
+            result, _ = cube_conductivity(
+                geom,
+                mat,
+                study.gas,
+                tuple(sorted({T for T, _ in todo})),
+                tuple(sorted({P for _, P in todo})),
+                res,
+                vacuum=study.vacuum,
+                progress=bar,
+            )
+            timings[f"conduction_{structure}"] = time.perf_counter() - t0
+            info = {k: v for k, v in result.to_dict().items() if k != "cases"}
+            write_json(info_path, info)
+            for c in result.cases:
+                write_json(
+                    cases / _case_name(structure, d, c.temperature_K, c.pressure_Pa, seed),
+                    {**asdict(c), "n_elements": result.n_elements},
+                )
+        for T, P in conds:
+            c = json.loads((cases / _case_name(structure, d, T, P, seed)).read_text())
+            k_r = radiative_conductivity(T, d, eps)
+            gi = gas_interface(study.gas, T + 0.5, P, mat.molar_mass_kg_mol)
+            from particlebed.physics.gas import gas_species
+
+            lmod = zbs_modified_mean_free_path(
+                T + 0.5,
+                P,
+                gi.state.conductivity_W_mK,
+                gi.state.cp_J_kgK,
+                gas_species(study.gas).molar_mass_kg_mol,
+                gi.accommodation_coefficient,
+            )
+            zbs = zehner_bauer_schlunder(
+                1.0 - density,
+                mat.conductivity(T + 0.5),
+                gi.state.conductivity_W_mK,
+                d,
+                T,
+                eps,
+                lmod,
+            ).k_eff_W_mK
+            rows.append(
+                {
+                    "structure": structure,
+                    "diameter_m": d,
+                    "temperature_K": T,
+                    "pressure_Pa": P,
+                    "packing_density": density,
+                    "coordination_number": cn,
+                    "k_sg_W_mK": c["k_sg_W_mK"],
+                    "k_s_W_mK": c["k_s_W_mK"],
+                    "k_g_W_mK": c["k_g_W_mK"],
+                    "k_r_W_mK": k_r,
+                    "k_eff_W_mK": c["k_sg_W_mK"] + k_r,
+                    "k_zbs_W_mK": zbs,
+                    "flux_imbalance": c["flux_imbalance"],
+                    "n_elements": c["n_elements"],
+                    "seed": seed,
+                }
+            )
+    return StudyResult(rows, structures, timings)
+
+
+def write_results(rows: list[dict], out_dir: str | Path) -> None:
+    """``results.csv`` (columns :data:`COLUMNS`) and ``results.json``, atomically."""
+    from particlebed.io.atomic import atomic_path
+
+    out = Path(out_dir)
+    with atomic_path(out / "results.csv") as tmp:
+        lines = [",".join(COLUMNS)]
+        for r in rows:
+            lines.append(
+                ",".join(str(r[c]) if isinstance(r[c], str) else f"{r[c]:.10g}" for c in COLUMNS)
+            )
+        tmp.write_text("\n".join(lines) + "\n")
+    write_json(out / "results.json", rows)
+
+
+def deviation(rows: list[dict], measurements: list[dict]) -> list[dict]:
+    """Relative deviation Delta_k = |k_calc - k_exp| / k_exp (paper Eq. 10) for each measured
+    point that has a computed row at the same diameter, T and P (rel. tolerance 1e-6)."""
+    out = []
+    for m in measurements:
+        for r in rows:
+            if all(
+                np.isclose(r[k], m[k], rtol=1e-6)
+                for k in ("diameter_m", "temperature_K", "pressure_Pa")
+            ):
+                out.append(
+                    {
+                        **{
+                            k: r[k]
+                            for k in ("structure", "diameter_m", "temperature_K", "pressure_Pa")
+                        },
+                        "k_eff_W_mK": r["k_eff_W_mK"],
+                        "k_exp_W_mK": m["k_W_mK"],
+                        "deviation": abs(r["k_eff_W_mK"] - m["k_W_mK"]) / m["k_W_mK"],
+                    }
+                )
+    return out
+
+
+def with_seed(dem_config, seed: int):
+    """The DEM configuration with another seed (uncertainty runs)."""
+    return replace(dem_config, seed=seed)
