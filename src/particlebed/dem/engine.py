@@ -126,6 +126,8 @@ class PourSimulation:
         self.bounds = np.zeros(self.n_threads + 1, np.int64)
         self.rebuilds = 0
         self.particle_steps = 0
+        self.blocked = 0
+        self.n_target = config.n_particles
         self.timings = {"insert": 0.0, "lists": 0.0, "steps": 0.0}
         self.restart_every_s = 300.0
 
@@ -153,6 +155,14 @@ class PourSimulation:
         self.rebuilds += 1
         self.timings["lists"] += time.perf_counter() - t0
 
+    def _batch_size(self) -> int:
+        """Particles per stream batch: inflow fraction x extruded volume / particle volume."""
+        c = self.config
+        vp = pi / 6 * np.mean(self.diameters**3)
+        return max(
+            1, int(round(c.inflow_fraction * self.box[0] * self.box[1] * 2 * c.diameter_m / vp))
+        )
+
     def _insert_batch(self) -> int:
         """Insert the next batch of the stream (or the whole cloud); returns how many."""
         t0 = time.perf_counter()
@@ -162,12 +172,12 @@ class PourSimulation:
         vp = pi / 6 * np.mean(self.diameters**3)
         if c.insertion == "stream":
             ext = 2.0 * d
-            count = int(round(c.inflow_fraction * self.box[0] * self.box[1] * ext / vp))
+            count = self._batch_size()
             lo = np.array([0.0, 0.0, c.box_D[2] * d])
             hi = np.array([self.box[0], self.box[1], c.box_D[2] * d + ext])
             attempts = 200
         else:
-            height = remaining * vp / (0.25 * self.box[0] * self.box[1])
+            height = remaining * vp / (0.15 * self.box[0] * self.box[1])  # loose: 15 % solid
             count = remaining
             lo = np.zeros(3)
             hi = np.array([self.box[0], self.box[1], max(height, 2 * d)])
@@ -219,7 +229,10 @@ class PourSimulation:
         )
 
     def _steps(self, n_steps: int) -> None:
-        """Advance ``n_steps`` velocity-Verlet steps (the list is rebuilt when needed)."""
+        """Advance ``n_steps`` velocity-Verlet steps (the list is rebuilt when needed), never
+        beyond ``config.max_time_s``."""
+        if self.config.max_time_s is not None:
+            n_steps = min(n_steps, int(np.ceil((self.config.max_time_s - self.t) / self.dt - 1e-9)))
         t0 = time.perf_counter()
         half = 0.5 * self.dt
         g = self.config.gravity_m_s2
@@ -310,9 +323,13 @@ class PourSimulation:
         "particle_steps",
     )
 
+    #: Run-control fields that may change between a run and its resumption.
+    _RUN_CONTROL = ("max_time_s", "max_settle_chunks", "ke_tolerance", "speed_tolerance_m_s")
+
     def _fingerprint(self) -> str:
+        cfg = {k: v for k, v in asdict(self.config).items() if k not in self._RUN_CONTROL}
         return json.dumps(
-            {"config": asdict(self.config), "material": asdict(self.material)},
+            {"config": cfg, "material": asdict(self.material)},
             sort_keys=True,
             default=str,
         )
@@ -341,7 +358,11 @@ class PourSimulation:
         with np.load(p, allow_pickle=False) as z:
             meta = json.loads(str(z["meta"]))
             if meta["fingerprint"] != self._fingerprint():
-                raise ParameterError("restart", str(p), "a restart file of the same configuration")
+                raise ParameterError(
+                    "restart",
+                    str(p),
+                    "a restart file of the same configuration (delete it to start anew)",
+                )
             for k in self._ARRAYS:
                 setattr(self, k, np.array(z[k]))
         for k in self._SCALARS:
@@ -387,26 +408,38 @@ class PourSimulation:
         while True:
             if self.phase == "fill":
                 if self.n < c.n_particles and self.t >= self.next_insert_t:
+                    wanted = min(self._batch_size(), c.n_particles - self.n)
                     added = self._insert_batch()
                     bar.update(added)
+                    # the bed has reached the insertion plane ("the domain is filled"): stop
+                    self.blocked = self.blocked + 1 if added < 0.1 * wanted else 0
+                    if self.blocked >= 3:
+                        self.n_target = self.n
+                        print(
+                            f"insertion plane reached: box full with {self.n} particles",
+                            file=sys.stderr,
+                        )
                     self.last_insert_t = self.t
                     self.next_insert_t = self.t + period
                     if c.insertion == "cloud" and self.n < c.n_particles:
                         raise ParameterError(
                             "n_particles", c.n_particles, f"<= {self.n} (the cloud box is full)"
                         )
-                until = self.next_insert_t if self.n < c.n_particles else self.t + t_fall
+                full = self.n >= min(c.n_particles, self.n_target)
+                until = self.t + t_fall if full else self.next_insert_t
                 n_steps = max(1, int(np.ceil((until - self.t) / self.dt)))
                 self._steps(min(n_steps, chunk_steps))
-                if self.n >= c.n_particles and self.t >= self.last_insert_t + t_fall:
+                if full and self.t >= self.last_insert_t + t_fall:
                     self.phase = "settle"
             elif self.phase in ("settle", "resettle"):
                 self._steps(chunk_steps)
                 self.settle_chunks += 1
                 ke, vmax = self.energy_ratio()
                 bar.set_postfix_str(f"{self.phase} KE/(Nmgd)={ke:.2e}")
-                ok = ke < c.ke_tolerance and (
-                    c.speed_tolerance_m_s is None or vmax < c.speed_tolerance_m_s
+                # settled by energy (as the LIGGGHTS deck) or, if given, by the largest speed,
+                # which suits cohesive fine powders whose contacts keep ringing elastically
+                ok = ke < c.ke_tolerance or (
+                    c.speed_tolerance_m_s is not None and vmax < c.speed_tolerance_m_s
                 )
                 if ok or self.settle_chunks >= c.max_settle_chunks:
                     settled = ok

@@ -31,7 +31,7 @@ def write_csv(packing: Packing, path: str | Path) -> Path:
 def read_csv(path: str | Path) -> Packing:
     """Read a packing CSV (columns x, y, z, radius; id optional). Without a ``# box_m`` line
     the box is the bounding box of the spheres from the origin."""
-    cols = read_columns(path)
+    cols = read_columns(path, "packing")
     missing = [c for c in ("x", "y", "z", "radius") if c not in cols]
     if missing:
         raise ParameterError("packing", str(path), "CSV columns x, y, z, radius")

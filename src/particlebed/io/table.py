@@ -10,7 +10,7 @@ from particlebed.errors import ParameterError
 from particlebed.io.atomic import atomic_path
 
 
-def read_columns(path: str | Path) -> dict[str, np.ndarray]:
+def read_columns(path: str | Path, parameter: str = "data") -> dict[str, np.ndarray]:
     """Read a CSV file with a header into ``{column: float array}``.
 
     Lines starting with ``#`` are comments. Raises :class:`ParameterError` for a missing file,
@@ -18,11 +18,11 @@ def read_columns(path: str | Path) -> dict[str, np.ndarray]:
     """
     p = Path(path)
     if not p.is_file():
-        raise ParameterError("data", str(path), "an existing CSV file")
+        raise ParameterError(parameter, str(path), "an existing CSV file")
     with p.open(newline="") as fh:
         rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
     if not rows:
-        raise ParameterError("data", str(path), "a CSV file with a header row")
+        raise ParameterError(parameter, str(path), "a CSV file with a header row")
     header = [h.strip() for h in rows[0]]
     cols: dict[str, list[float]] = {h: [] for h in header}
     for n, row in enumerate(rows[1:], start=2):

@@ -1,0 +1,112 @@
+"""`particlebed pack` / `analyze` on a tiny bed: files, JSON keys, restart and bad input."""
+
+import json
+
+import numpy as np
+import pytest
+
+from particlebed.cli.main import main
+from particlebed.dem import PackingConfig, PourSimulation
+from particlebed.io.packing import read_csv, read_dump
+
+SMALL = [
+    "-D",
+    "330e-6",
+    "--box",
+    "5",
+    "5",
+    "8",
+    "-N",
+    "120",
+    "--insertion",
+    "cloud",
+    "--max-settle-chunks",
+    "6",
+    "--no-progress",
+]
+
+
+@pytest.fixture(scope="module")
+def packed(tmp_path_factory):
+    out = tmp_path_factory.mktemp("pack")
+    assert main(["pack", *SMALL, "--out", str(out), "--json"]) == 0
+    return out
+
+
+def test_pack_writes_files(packed):
+    for name in ("packing.csv", "packing.dump", "packing.vtp", "profiles.png", "summary.json"):
+        assert (packed / name).stat().st_size > 100
+    s = json.loads((packed / "summary.json").read_text())
+    for key in (
+        "n_particles",
+        "bulk_packing_density",
+        "bed_packing_density",
+        "coordination_number",
+        "seed",
+        "version",
+        "particle_steps_per_s",
+    ):
+        assert key in s
+    assert s["n_particles"] == 120
+    assert 0.3 < s["bed_packing_density"] < 0.7
+    assert not (packed / "restart.npz").exists()
+
+
+def test_csv_and_dump_agree(packed):
+    a = read_csv(packed / "packing.csv")
+    b = read_dump(packed / "packing.dump")
+    np.testing.assert_allclose(a.positions_m, b.positions_m, rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(a.radii_m, b.radii_m)
+
+
+def test_vtp_is_valid_xml(packed):
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(packed / "packing.vtp").getroot()
+    piece = root.find("PolyData/Piece")
+    assert piece.get("NumberOfPoints") == "120"
+    names = {a.get("Name") for a in piece.find("PointData")}
+    assert {"radius", "diameter"} <= names
+
+
+def test_analyze_json(packed, capsys):
+    assert main(["analyze", str(packed / "packing.dump"), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    for key in (
+        "n_particles",
+        "bulk_packing_density",
+        "bed_packing_density",
+        "coordination_number",
+    ):
+        assert key in d
+
+
+def test_restart_resumes_identically(tmp_path):
+    """A run cut at t1 and resumed from its restart file ends where an uncut run ends."""
+    cfg = PackingConfig(
+        diameter_m=330e-6, n_particles=60, box_D=(4, 4, 6), insertion="cloud", max_time_s=0.004
+    )
+    full = PourSimulation(cfg)
+    full.run(progress=False)
+    from dataclasses import replace
+
+    part = PourSimulation(replace(cfg, max_time_s=0.002))
+    part.run(progress=False)
+    part.save_restart(tmp_path / "r.npz")
+    resumed = PourSimulation(cfg)
+    resumed.run(progress=False, restart_path=tmp_path / "r.npz")
+    np.testing.assert_allclose(resumed.x[:60], full.x[:60], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "argv, word",
+    [
+        (["pack", "-D", "-1"], "diameter"),
+        (["pack", "-D", "330e-6", "--softening", "0"], "softening"),
+        (["pack", "-D", "330e-6", "--box", "1", "15", "20"], "box"),
+        (["analyze", "no_such_file.csv"], "packing"),
+    ],
+)
+def test_bad_input(argv, word, capsys):
+    assert main(argv) == 2
+    assert word in capsys.readouterr().err
