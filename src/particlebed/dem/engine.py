@@ -321,6 +321,8 @@ class PourSimulation:
         "shake_start_t",
         "rebuilds",
         "particle_steps",
+        "blocked",
+        "n_target",
     )
 
     #: Run-control fields that may change between a run and its resumption.
