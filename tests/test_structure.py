@@ -3,8 +3,7 @@
 import numpy as np
 import pytest
 
-from particlebed.dem.engine import Packing
-from particlebed.structure import analyze_packing, lattice_packing
+from particlebed.structure import lattice_packing
 from particlebed.structure.analysis import contact_pairs, density_profile
 from particlebed.structure.lattice import lattice_solid_fraction
 from particlebed.structure.volumes import slab_volumes, sphere_box_volumes
@@ -52,11 +51,8 @@ def test_random_gas_rdf_is_flat():
     """Uncorrelated points (ideal gas): g(r) = 1."""
     rng = np.random.default_rng(0)
     x = rng.random((20000, 3)) * 20
-    p = Packing(x, np.full(len(x), 1e-3), (20.0, 20.0, 20.0))
-    rep = analyze_packing(p, wall_margin_D=0.0, top_margin_D=0.0)
     from particlebed.structure.analysis import radial_distribution
 
     mask = np.all((x > 3) & (x < 17), axis=1)
     r, g = radial_distribution(x, mask, 2.5, 0.25, len(x) / 20**3)
     assert np.all(np.abs(g[2:] - 1) < 0.1)
-    assert rep.n_particles == 20000

@@ -29,6 +29,7 @@ class MeshResolution:
     rim_factor: float = 0.05
     gap_factor: float = 1.0
     gap_refine_D: float = 0.1
+    gap_min_size_D: float = 0.01
     grading: float = 0.3
     min_size_D: float = 1e-6
     algorithm_3d: int = 10  # HXT
@@ -48,9 +49,18 @@ class MeshResolution:
 
 #: Named resolutions: ``quick`` for a fast look, ``default``, ``fine`` for convergence checks.
 RESOLUTIONS = {
-    "quick": MeshResolution(far_size_D=0.25, neck_factor=0.5, rim_factor=0.25, grading=0.4),
+    "quick": MeshResolution(
+        far_size_D=0.25,
+        neck_factor=0.5,
+        rim_factor=0.25,
+        grading=0.4,
+        gap_refine_D=0.05,
+        gap_min_size_D=0.02,
+    ),
     "default": MeshResolution(),
-    "fine": MeshResolution(far_size_D=0.08, neck_factor=0.125, rim_factor=0.02),
+    "fine": MeshResolution(
+        far_size_D=0.08, neck_factor=0.125, rim_factor=0.02, gap_min_size_D=0.005
+    ),
 }
 
 
@@ -283,11 +293,13 @@ def _size_field(g: CubeGeometry, res: MeshResolution) -> None:
         u = g.centres_D[pj] - g.centres_D[pi]
         u /= np.linalg.norm(u, axis=1)[:, None]
         mid = g.centres_D[pi] + u * (g.radii_D[pi] + sizes / 2)[:, None]
+        # the gas film between spheres a gap g apart is thin over a radius ~ sqrt(R g); refine a
+        # ball of half that radius to the gap width (never below gap_min_size_D)
         for lo, hi in ((0, 0.003), (0.003, 0.01), (0.01, 0.03), (0.03, np.inf)):
             sel = (sizes >= lo) & (sizes < hi)
             if sel.any():
-                s = res.gap_factor * max(sizes[sel].min(), res.min_size_D)
-                threshold(mid[sel], s, 2 * np.sqrt(sizes[sel].max()))
+                s = res.gap_factor * max(sizes[sel].min(), res.gap_min_size_D)
+                threshold(mid[sel], s, 0.5 * np.sqrt(0.5 * sizes[sel].max()))
     if fields:
         m = gmsh.model.mesh.field.add("Min")
         gmsh.model.mesh.field.setNumbers(m, "FieldsList", fields)

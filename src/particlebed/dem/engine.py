@@ -409,7 +409,7 @@ class PourSimulation:
         ps0 = self.particle_steps
         while True:
             if self.phase == "fill":
-                if self.n < c.n_particles and self.t >= self.next_insert_t:
+                if self.n < min(c.n_particles, self.n_target) and self.t >= self.next_insert_t:
                     wanted = min(self._batch_size(), c.n_particles - self.n)
                     added = self._insert_batch()
                     bar.update(added)

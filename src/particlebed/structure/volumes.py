@@ -14,10 +14,15 @@ def slab_volumes(centres: np.ndarray, radii: np.ndarray, edges: np.ndarray) -> n
 
     ``centres`` are the sphere centres' coordinates along that axis. Exact (spherical caps).
     """
-    c = np.asarray(centres, float)[:, None]
-    r = np.asarray(radii, float)[:, None]
-    cum = _below(np.asarray(edges, float)[None, :] - c, r)  # volume below each edge
-    return np.diff(cum, axis=1).sum(axis=0)
+    c = np.asarray(centres, float)
+    r = np.asarray(radii, float)
+    e = np.asarray(edges, float)
+    out = np.zeros(e.size - 1)
+    step = max(1, 2_000_000 // max(e.size, 1))  # bound the memory of the n x bins table
+    for k in range(0, c.size, step):
+        cum = _below(e[None, :] - c[k : k + step, None], r[k : k + step, None])
+        out += np.diff(cum, axis=1).sum(axis=0)
+    return out
 
 
 def sphere_box_volumes(
