@@ -14,6 +14,28 @@ from particlebed.dem._numba import JIT
 N_WALLS = 5
 
 
+@njit(inline="always", **JIT)
+def _cross(ax, ay, az, bx, by, bz):
+    """a x b."""
+    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+
+
+@njit(inline="always", **JIT)
+def _tangential(vx, vy, vz, vn, nx, ny, nz, wx, wy, wz, h0, h1, h2):
+    """Relative tangential velocity v_t = v_rel - v_n n - (sum c w) x n, and the stored shear
+    projected onto the current tangent plane."""
+    cx, cy, cz = _cross(wx, wy, wz, nx, ny, nz)
+    sh = h0 * nx + h1 * ny + h2 * nz
+    return (
+        vx - vn * nx - cx,
+        vy - vn * ny - cy,
+        vz - vn * nz - cz,
+        h0 - sh * nx,
+        h1 - sh * ny,
+        h2 - sh * nz,
+    )
+
+
 @njit(parallel=True, **JIT)
 def compute_forces(
     x,
@@ -84,15 +106,9 @@ def compute_forces(
                 wx = ci * w[i, 0] + cj * w[j, 0]
                 wy = ci * w[i, 1] + cj * w[j, 1]
                 wz = ci * w[i, 2] + cj * w[j, 2]
-                # v_t = v_rel - v_n n - (c_i w_i + c_j w_j) x n
-                vtx = vx - vn * nx - (wy * nz - wz * ny)
-                vty = vy - vn * ny - (wz * nx - wx * nz)
-                vtz = vz - vn * nz - (wx * ny - wy * nx)
-                # project the stored shear onto the current tangent plane
-                sh = hist[s, 0] * nx + hist[s, 1] * ny + hist[s, 2] * nz
-                shx = hist[s, 0] - sh * nx
-                shy = hist[s, 1] - sh * ny
-                shz = hist[s, 2] - sh * nz
+                vtx, vty, vtz, shx, shy, shz = _tangential(
+                    vx, vy, vz, vn, nx, ny, nz, wx, wy, wz, hist[s, 0], hist[s, 1], hist[s, 2]
+                )
                 fn, ftx, fty, ftz, shx, shy, shz = law(
                     delta, reff, meff, area, vn, vtx, vty, vtz, shx, shy, shz, dt, p
                 )
@@ -109,9 +125,7 @@ def compute_forces(
                 fb[j, 1] -= fy
                 fb[j, 2] -= fz
                 # torque -c n x F_t on both
-                tx = ny * ftz - nz * fty
-                ty = nz * ftx - nx * ftz
-                tz = nx * fty - ny * ftx
+                tx, ty, tz = _cross(nx, ny, nz, ftx, fty, ftz)
                 tb[i, 0] -= ci * tx
                 tb[i, 1] -= ci * ty
                 tb[i, 2] -= ci * tz
@@ -155,13 +169,21 @@ def compute_forces(
                 vn = vx * nx + vy * ny + vz * nz
                 ci = ri - delta
                 wx, wy, wz = ci * w[i, 0], ci * w[i, 1], ci * w[i, 2]
-                vtx = vx - vn * nx - (wy * nz - wz * ny)
-                vty = vy - vn * ny - (wz * nx - wx * nz)
-                vtz = vz - vn * nz - (wx * ny - wy * nx)
-                sh = whist[i, k, 0] * nx + whist[i, k, 1] * ny + whist[i, k, 2] * nz
-                shx = whist[i, k, 0] - sh * nx
-                shy = whist[i, k, 1] - sh * ny
-                shz = whist[i, k, 2] - sh * nz
+                vtx, vty, vtz, shx, shy, shz = _tangential(
+                    vx,
+                    vy,
+                    vz,
+                    vn,
+                    nx,
+                    ny,
+                    nz,
+                    wx,
+                    wy,
+                    wz,
+                    whist[i, k, 0],
+                    whist[i, k, 1],
+                    whist[i, k, 2],
+                )
                 fn, ftx, fty, ftz, shx, shy, shz = law(
                     delta, ri, mass[i], area, vn, vtx, vty, vtz, shx, shy, shz, dt, p_wall
                 )
@@ -171,9 +193,7 @@ def compute_forces(
                 fb[i, 0] += fn * nx + ftx
                 fb[i, 1] += fn * ny + fty
                 fb[i, 2] += fn * nz + ftz
-                tx = ny * ftz - nz * fty
-                ty = nz * ftx - nx * ftz
-                tz = nx * fty - ny * ftx
+                tx, ty, tz = _cross(nx, ny, nz, ftx, fty, ftz)
                 tb[i, 0] -= ci * tx
                 tb[i, 1] -= ci * ty
                 tb[i, 2] -= ci * tz
