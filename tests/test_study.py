@@ -1,0 +1,78 @@
+"""`particlebed run` end to end on a tiny bed: the results contract, resumption, bad config."""
+
+import csv
+
+import pytest
+
+from particlebed.cli.main import main
+
+CONFIG = """
+[bed]
+diameter_m = "330um"
+[conditions]
+temperatures_K = ["27C"]
+pressures_Pa = ["20torr", "760torr"]
+[conduction]
+structures = ["dem", "sc"]
+edge_D = 1.5
+sc_cells = 1
+resolution = "quick"
+[dem]
+n_particles = 260
+box_D = [6, 6, 10]
+insertion = "cloud"
+max_settle_chunks = 6
+"""
+
+COLUMNS = [
+    "structure",
+    "diameter_m",
+    "temperature_K",
+    "pressure_Pa",
+    "packing_density",
+    "k_sg_W_mK",
+    "k_s_W_mK",
+    "k_g_W_mK",
+    "k_r_W_mK",
+    "k_eff_W_mK",
+]
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    d = tmp_path_factory.mktemp("study")
+    (d / "bed.toml").write_text(CONFIG)
+    assert main(["run", str(d / "bed.toml"), "--out", str(d / "out")]) == 0
+    return d
+
+
+def test_results_contract(study):
+    rows = list(csv.DictReader((study / "out" / "results.csv").open()))
+    assert len(rows) == 4 and set(COLUMNS) <= set(rows[0])
+    for r in rows:
+        k_sg, k_s, k_g = float(r["k_sg_W_mK"]), float(r["k_s_W_mK"]), float(r["k_g_W_mK"])
+        assert k_sg == pytest.approx(k_s + k_g)
+        assert float(r["k_eff_W_mK"]) == pytest.approx(k_sg + float(r["k_r_W_mK"]))
+        assert float(r["flux_imbalance"]) < 5e-3
+    by = {(r["structure"], round(float(r["pressure_Pa"]))): float(r["k_sg_W_mK"]) for r in rows}
+    assert by[("sc", 101325)] > by[("sc", 2666)]  # gas conduction grows with pressure
+    for name in ("results.json", "report.md", "fig4_k_vs_T.png", "fig6_contributions.png"):
+        assert (study / "out" / name).is_file()
+
+
+def test_rerun_resumes_from_case_files(study):
+    """A second run finds every condition solved: no case file and no packing is rewritten."""
+    out = study / "out"
+    files = sorted(out.glob("cases/*.json")) + sorted(out.glob("packing_*/packing.csv"))
+    before = {f: f.stat().st_mtime_ns for f in files}
+    assert main(["run", str(study / "bed.toml"), "--out", str(out)]) == 0
+    assert {f: f.stat().st_mtime_ns for f in files} == before
+    assert len(before) == 5
+
+
+def test_bad_config(tmp_path, capsys):
+    (tmp_path / "b.toml").write_text('[conditions]\npressures_Pa = ["-3torr"]\n')
+    assert main(["run", str(tmp_path / "b.toml")]) == 2
+    assert "pressures_Pa" in capsys.readouterr().err
+    (tmp_path / "c.toml").write_text("[beds]\nx = 1\n")
+    assert main(["run", str(tmp_path / "c.toml")]) == 2
