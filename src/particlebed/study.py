@@ -111,8 +111,10 @@ def run_study(
     from particlebed.conduction.geometry import cube_from_packing, lattice_cube
     from particlebed.conduction.mesh import RESOLUTIONS
     from particlebed.conduction.study import cube_conductivity
+    from particlebed.io.packing import read_csv
+    from particlebed.packing import make_packing
     from particlebed.physics.bed_models import zbs_modified_mean_free_path, zehner_bauer_schlunder
-    from particlebed.physics.gas import gas_interface
+    from particlebed.physics.gas import gas_interface, gas_species
     from particlebed.physics.radiation import radiative_conductivity
     from particlebed.physics.solid import load_material
 
@@ -141,19 +143,10 @@ def run_study(
         if structure == "dem":
             pack_dir = out / f"packing_{d * 1e6:.4g}um_s{seed}"
             t0 = time.perf_counter()
-            if (pack_dir / "summary.json").is_file():
-                from particlebed.io.packing import read_csv
-
-                packing = read_csv(pack_dir / "packing.csv")
-                summ = json.loads((pack_dir / "summary.json").read_text())
-            else:
-                from particlebed.packing import make_packing
-
+            if not (pack_dir / "summary.json").is_file():  # summary.json marks a finished pour
                 make_packing(dem_config, pack_dir, mat, progress=packing_progress)
-                from particlebed.io.packing import read_csv
-
-                packing = read_csv(pack_dir / "packing.csv")
-                summ = json.loads((pack_dir / "summary.json").read_text())
+            packing = read_csv(pack_dir / "packing.csv")
+            summ = json.loads((pack_dir / "summary.json").read_text())
             timings["dem"] = timings.get("dem", 0.0) + time.perf_counter() - t0
             density = summ["bulk_packing_density"]
             cn = summ["coordination_number"]
@@ -196,8 +189,6 @@ def run_study(
             c = json.loads((cases / _case_name(structure, d, T, P, seed)).read_text())
             k_r = radiative_conductivity(T, d, eps)
             gi = gas_interface(study.gas, T + 0.5, P, mat.molar_mass_kg_mol)
-            from particlebed.physics.gas import gas_species
-
             lmod = zbs_modified_mean_free_path(
                 T + 0.5,
                 P,
