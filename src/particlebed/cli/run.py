@@ -155,7 +155,13 @@ def run_reproduce(args: argparse.Namespace) -> int:
     rows, structures, timings = [], {}, {}
     for d in PAPER_D:
         if args.quick:
-            dem = PackingConfig(diameter_m=d, n_particles=1000, box_D=(8.0, 8.0, 12.0))
+            dem = PackingConfig(
+                diameter_m=d,
+                n_particles=1000,
+                box_D=(8.0, 8.0, 12.0),
+                speed_tolerance_m_s=1e-3,
+                max_settle_chunks=10,
+            )
             study = StudyConfig(
                 diameter_m=d,
                 temperatures_K=temps,
@@ -165,7 +171,9 @@ def run_reproduce(args: argparse.Namespace) -> int:
                 resolution="quick",
             )
         else:
-            dem = PackingConfig(diameter_m=d)
+            # settled by KE (as the deck) or when nothing moves faster than 1 % of the inflow
+            # speed: cohesive 23 um beds otherwise ring on until the chunk cap
+            dem = PackingConfig(diameter_m=d, speed_tolerance_m_s=1e-3)
             study = StudyConfig(diameter_m=d, temperatures_K=temps, pressures_Pa=press)
         res = run_study(study, dem, out / f"D{d * 1e6:.0f}um")
         rows += res.rows
