@@ -37,7 +37,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
-    s = sub.add_parser("thw-simulate", help=argparse.SUPPRESS, description="Simulate a record.")
+    s = sub.add_parser(
+        "thw-simulate", help="same as 'thw simulate'", description="Simulate a hot-wire record."
+    )
     s.add_argument("--k", required=True, help="medium conductivity, W/m K")
     s.add_argument("--rho-c", required=True, help="medium volumetric heat capacity, J/m^3 K")
     s.add_argument("--q-per-length", required=True, help="heating power per wire length, W/m")
