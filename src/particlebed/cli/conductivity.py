@@ -128,7 +128,7 @@ def _write_fields(out: Path, problem, result, geom) -> None:
     pts = mesh.points
     tets = mesh.tets
     if u.size != pts.shape[1]:  # duplicated interface nodes: write the cracked mesh
-        pts = np.hstack([pts, pts[:, problem.iface_nodes]])
+        pts = problem.points_with_duplicates
         tets = problem.tets_with_duplicates
     c = result.cases[-1]
     k = np.where(mesh.solid, c.solid_conductivity_W_mK, c.gas_conductivity_W_mK)

@@ -203,14 +203,14 @@ def cube_from_packing(
     x = packing.positions_m / d
     r = packing.radii_m / d
     box = np.array(packing.box_m) / d
+    zs = free_surface_height(packing) / d
     if centre_m is None:
-        zs = free_surface_height(packing) / d
-        centre = np.array([box[0] / 2, box[1] / 2, 0.5 * (wall_margin_D + zs - wall_margin_D)])
+        # laterally central; half-way between wall_margin_D above the floor and below the surface
+        centre = np.array([box[0] / 2, box[1] / 2, zs / 2])
     else:
         centre = np.asarray(centre_m, float) / d
     lo = centre - edge_D / 2
     hi = centre + edge_D / 2
-    zs = free_surface_height(packing) / d
     if (
         np.any(lo[:2] < wall_margin_D - 1e-9)
         or np.any(hi[:2] > box[:2] - wall_margin_D + 1e-9)

@@ -65,6 +65,7 @@ class ConductionProblem:
         tets[:, gas] = gt
         self.tets_with_duplicates = tets
         pts = np.hstack([mesh.points, mesh.points[:, iface_nodes]])
+        self.points_with_duplicates = pts
         m = MeshTet(pts, tets, validate=False, sort_t=False)
 
         @BilinearForm

@@ -106,21 +106,7 @@ def cube_conductivity(
             )
         gi = gas_interface(gas, tm, P, material.molar_mass_kg_mol)
         sol = problem.solve(ks, gi.state.conductivity_W_mK, gi.kapitza_resistance_m2K_W, key="gas")
-        cases.append(
-            ConductivityCase(
-                temperature_K=T,
-                pressure_Pa=P,
-                k_sg_W_mK=sol.k_W_mK,
-                k_s_W_mK=vac.k_W_mK,
-                k_g_W_mK=sol.k_W_mK - vac.k_W_mK,
-                solid_conductivity_W_mK=ks,
-                gas_conductivity_W_mK=gi.state.conductivity_W_mK,
-                kapitza_resistance_m2K_W=gi.kapitza_resistance_m2K_W,
-                flux_imbalance=max(sol.flux_imbalance, vac.flux_imbalance),
-                iterations=sol.iterations + vac.iterations,
-                solve_time_s=sol.solve_time_s + vac.solve_time_s,
-            )
-        )
+        cases.append(_case(T, P, sol, vac))
     return _result(geometry, m, problem, cases, t0, t1), problem
 
 
@@ -137,23 +123,27 @@ def plain_conductivity(
     m = mesh if mesh is not None else build_mesh(geometry, resolution)
     problem = ConductionProblem(m)
     t1 = time.perf_counter()
-    sol = problem.solve(k_s, k_g, kapitza_resistance_m2K_W)
     vac = problem.solve(k_s, 0.0, None, key="vacuum")
-    case = ConductivityCase(
-        temperature_K=float("nan"),
-        pressure_Pa=float("nan"),
+    sol = problem.solve(k_s, k_g, kapitza_resistance_m2K_W)  # last: its field is kept for output
+    case = _case(float("nan"), float("nan"), sol, vac)
+    return _result(geometry, m, problem, [case], t0, t1), problem
+
+
+def _case(T: float, P: float, sol, vac) -> ConductivityCase:
+    """One condition from its gas solve and its vacuum (solid-only or 0.01 Torr) solve."""
+    return ConductivityCase(
+        temperature_K=T,
+        pressure_Pa=P,
         k_sg_W_mK=sol.k_W_mK,
         k_s_W_mK=vac.k_W_mK,
         k_g_W_mK=sol.k_W_mK - vac.k_W_mK,
-        solid_conductivity_W_mK=k_s,
-        gas_conductivity_W_mK=k_g,
-        kapitza_resistance_m2K_W=kapitza_resistance_m2K_W,
+        solid_conductivity_W_mK=sol.k_s_W_mK,
+        gas_conductivity_W_mK=sol.k_g_W_mK,
+        kapitza_resistance_m2K_W=sol.kapitza_resistance_m2K_W,
         flux_imbalance=max(sol.flux_imbalance, vac.flux_imbalance),
         iterations=sol.iterations + vac.iterations,
         solve_time_s=sol.solve_time_s + vac.solve_time_s,
     )
-    problem.solve(k_s, k_g, kapitza_resistance_m2K_W)  # leave the gas solution as the last field
-    return _result(geometry, m, problem, [case], t0, t1), problem
 
 
 def _result(g, m, problem, cases, t0, t1) -> ConductivityResult:
