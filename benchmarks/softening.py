@@ -19,6 +19,8 @@ def main() -> None:
     ap.add_argument("--particles", type=int, default=1200)
     ap.add_argument("--box", type=float, nargs=3, default=[8.0, 8.0, 16.0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[1])
+    ap.add_argument("--speed-tolerance", type=float, default=1e-3, help="settled below, m/s")
+    ap.add_argument("--json-out", help="also write the rows to this JSON file")
     args = ap.parse_args()
     rows = []
     for s in args.factors:
@@ -30,6 +32,7 @@ def main() -> None:
                 softening=s,
                 cohesion_rule=args.rule,
                 seed=seed,
+                speed_tolerance_m_s=args.speed_tolerance,
             )
             res = pour(cfg, progress=False)
             rep = analyze_packing(res.packing)
@@ -41,16 +44,23 @@ def main() -> None:
                     bulk=rep.bulk_packing_density,
                     bed=rep.bed_packing_density,
                     cn=rep.coordination_number,
+                    max_overlap_D=rep.max_overlap_D,
+                    steps=res.steps,
                     wall_s=res.wall_time_s,
                 )
             )
             print(json.dumps(rows[-1]), flush=True)
-    print("| softening | seed | rule | bulk density | bed density | CN | wall (s) |")
-    print("|---|---|---|---|---|---|---|")
+            if args.json_out:
+                with open(args.json_out, "w") as fh:
+                    json.dump(rows, fh, indent=1)
+    print(
+        "| softening | seed | rule | bulk density | bed density | CN | max overlap (D) | wall (s) |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(
             f"| {r['softening']:g} | {r['seed']} | {r['rule']} | {r['bulk']:.4f} | "
-            f"{r['bed']:.4f} | {r['cn']:.3f} | {r['wall_s']:.0f} |"
+            f"{r['bed']:.4f} | {r['cn']:.3f} | {r['max_overlap_D']:.4f} | {r['wall_s']:.0f} |"
         )
 
 

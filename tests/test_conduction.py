@@ -42,6 +42,28 @@ def test_dilute_sc_array_matches_rayleigh():
     assert ks[1] == pytest.approx(ref, rel=0.006)
 
 
+def test_dense_sc_array_matches_the_multipole_solution():
+    """f = 0.3, k_s/k_g = 10: the exact multipole result (Rayleigh's method, an independent
+    code path). Two meshes of the default sequence and their h^2 Richardson extrapolation."""
+    from particlebed.conduction.mesh import RESOLUTIONS
+    from particlebed.conduction.study import plain_conductivity
+    from particlebed.physics.lattice_multipole import simple_cubic_multipole
+
+    f = 0.3
+    exact = simple_cubic_multipole(f, 10.0, 1.0).k_eff_W_mK
+    geom = lattice_cube("sc", 1.0, None, 1, gap_D=(np.pi / 6 / f) ** (1 / 3) - 1)
+    k = [
+        plain_conductivity(geom, 10.0, 1.0, None, RESOLUTIONS["default"].scaled(s))[0]
+        .cases[0]
+        .k_sg_W_mK
+        for s in (0.7, 0.5)
+    ]
+    assert exact < k[1] < k[0]  # P1 converges from above
+    assert k[1] == pytest.approx(exact, rel=0.006)
+    extrapolated = (k[1] - (0.5 / 0.7) ** 2 * k[0]) / (1 - (0.5 / 0.7) ** 2)
+    assert extrapolated == pytest.approx(exact, rel=0.002)
+
+
 def test_vacuum_sc_with_necks_tends_to_ks_a_over_r():
     """Vacuum SC array with small necks: k = k_s a / R (Batchelor & O'Brien 1977) up to a
     sphere-body correction of order a/R; FEM converges from above as the neck mesh is refined."""
@@ -73,14 +95,14 @@ def test_cli_verification_mode(tmp_path, capsys):
         main(
             [
                 "conductivity",
-                "--lattice",
+                "--structure",
                 "sc",
                 "-D",
                 "1e-3",
-                "--cells",
+                "--cube",
                 "1",
-                "--gap",
-                "0.5",
+                "--volume-fraction",
+                str(np.pi / 6 / 1.5**3),
                 "--ks",
                 "10",
                 "--kg",
@@ -110,6 +132,16 @@ def test_cli_verification_mode(tmp_path, capsys):
     assert "temperature_K" in mesh.point_data and "heat_flux_W_m2" in mesh.cell_data
 
 
-def test_cli_bad_input(capsys):
-    assert main(["conductivity", "--lattice", "sc", "-D", "330e-6", "-P", "-5torr"]) == 2
+def test_cli_bad_input(capsys, tmp_path):
+    assert main(["conductivity", "--structure", "sc", "-D", "330e-6", "-P", "-5torr"]) == 2
     assert "pressure" in capsys.readouterr().err
+    bad = tmp_path / "bad.csv"
+    bad.write_text("not,a,packing\n1,2\n")
+    assert main(["conductivity", str(bad)]) == 2
+    assert capsys.readouterr().err.count("\n") == 1
+    assert (
+        main(["conductivity", "--structure", "sc", "-D", "1e-3", "--volume-fraction", "0.6"]) == 2
+    )
+    assert "volume_fraction" in capsys.readouterr().err
+    assert main(["conductivity"]) == 2
+    assert "structure" in capsys.readouterr().err

@@ -13,12 +13,26 @@ from particlebed.units import parse_length, parse_number, parse_pressure, parse_
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("conductivity", help="FEM conduction through a cube of the bed")
-    src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument("--packing", help="packing file (CSV or LIGGGHTS dump) to cut the cube from")
-    src.add_argument("--lattice", choices=("sc", "bcc", "fcc"), help="lattice reference cube")
+    p.add_argument(
+        "packing_file", nargs="?", metavar="PACKING", help="packing file (CSV or LIGGGHTS dump)"
+    )
+    p.add_argument("--packing", help="the same as PACKING")
+    p.add_argument(
+        "--structure",
+        "--lattice",
+        dest="lattice",
+        choices=("sc", "bcc", "fcc"),
+        help="lattice reference cube instead of a packing",
+    )
     p.add_argument("--diameter", "-D", help="particle diameter for lattices, m")
-    p.add_argument("--cells", default="4", help="lattice cells per cube edge (default 4)")
-    p.add_argument("--edge", default="4", help="cube edge in D for packings (default 4)")
+    p.add_argument(
+        "--cells", help="lattice cells per cube edge (default: as many as --cube holds, 4 for sc)"
+    )
+    p.add_argument("--cube", "--edge", dest="edge", default="4", help="cube edge in D (default 4)")
+    p.add_argument(
+        "--volume-fraction",
+        help="lattice without contacts at this solid fraction (verification mode)",
+    )
     p.add_argument("--centre", nargs=3, help="cube centre, m (default: middle of the bed)")
     p.add_argument("--neck", default="jkr", help="jkr (default), dem, or neck radius / R")
     p.add_argument("--gap", help="lattice without contacts: gap between neighbours, D")
@@ -69,19 +83,25 @@ def run(args: argparse.Namespace) -> int:
         for t in temps:
             for p in press:
                 check_conditions(t, p)
+    packing_path = _packing_source(args)
     if args.lattice:
         if args.diameter is None:
             raise ParameterError("diameter", "missing", "a diameter for the lattice, e.g. 330e-6")
         d = parse_length(args.diameter, "diameter")
-        gap = None if args.gap is None else parse_number(args.gap, "gap")
-        cells = int(parse_number(args.cells, "cells"))
+        gap = _lattice_gap(args)
+        if args.cells is not None:
+            cells = int(parse_number(args.cells, "cells"))
+        else:  # cells of touching spheres (nearest-neighbour distance 1 D) in the cube edge
+            from particlebed.structure.lattice import LATTICES
+
+            cells = max(1, round(parse_number(args.edge, "cube") * LATTICES[args.lattice][1]))
         if not 1 <= cells <= 8:
             raise ParameterError("cells", cells, ">= 1 and <= 8")
         geom = lattice_cube(args.lattice, d, mat, cells, neck=neck, gap_D=gap)
     else:
         from particlebed.io.packing import read_packing
 
-        packing = read_packing(args.packing)
+        packing = read_packing(packing_path)
         centre = (
             None if args.centre is None else tuple(parse_length(v, "centre") for v in args.centre)
         )
@@ -116,6 +136,33 @@ def run(args: argparse.Namespace) -> int:
                 f"  (flux imbalance {c.flux_imbalance:.1e})"
             )
     return 0
+
+
+def _packing_source(args: argparse.Namespace) -> str | None:
+    """Exactly one of PACKING, --packing and --structure."""
+    given = [v for v in (args.packing_file, args.packing) if v is not None]
+    if len(given) + (args.lattice is not None) != 1:
+        raise ParameterError(
+            "structure", "none or several", "one of PACKING, --packing FILE, --structure sc|bcc|fcc"
+        )
+    return given[0] if given else None
+
+
+def _lattice_gap(args: argparse.Namespace) -> float | None:
+    """Nearest-neighbour gap in D from --gap or --volume-fraction (None: touching spheres)."""
+    if args.gap is not None and args.volume_fraction is not None:
+        raise ParameterError("volume_fraction", args.volume_fraction, "either --gap or this")
+    if args.volume_fraction is not None:
+        from particlebed.structure.lattice import lattice_solid_fraction
+
+        touching = lattice_solid_fraction(args.lattice)
+        f = parse_number(args.volume_fraction, "volume_fraction")
+        if not 0.0 < f < touching:
+            raise ParameterError(
+                "volume_fraction", f, f"> 0 and < {touching:.6f} (touching {args.lattice} spheres)"
+            )
+        return (touching / f) ** (1.0 / 3.0) - 1.0
+    return None if args.gap is None else parse_number(args.gap, "gap")
 
 
 def _write_fields(out: Path, problem, result, geom) -> None:

@@ -189,7 +189,7 @@ class ConductionProblem:
         H = self.mesh.edge_D
         k = 0.5 * (q_top + q_bottom) / H
         # relative to the flow; a cube that carries no heat (k ~ 0) has no imbalance to speak of
-        scale = max(abs(q_top), abs(q_bottom), 1e-9 * max(k_s, k_g) * H)
+        scale = max(abs(q_top), abs(q_bottom), 1e-6 * max(k_s, k_g) * H)
         imbalance = abs(q_top - q_bottom) / scale
         self.last_temperature = u
         return ConductionSolution(
