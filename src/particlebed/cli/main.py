@@ -8,7 +8,7 @@ from particlebed import __version__
 from particlebed.errors import ParameterError
 
 # Subcommand modules, each with add_parser(subparsers) and run(args) -> int.
-SUBCOMMANDS = ("props", "model", "pack", "conductivity", "run", "thw")
+SUBCOMMANDS = ("props", "model", "pack", "conductivity", "run", "thw", "calibrate")
 
 
 def build_parser() -> argparse.ArgumentParser:
