@@ -17,6 +17,7 @@ structures = ["dem", "sc"]
 edge_D = 1.5
 sc_cells = 1
 resolution = "quick"
+vacuum_row = true
 [dem]
 n_particles = 260
 box_D = [6, 6, 10]
@@ -48,7 +49,7 @@ def study(tmp_path_factory):
 
 def test_results_contract(study):
     rows = list(csv.DictReader((study / "out" / "results.csv").open()))
-    assert len(rows) == 4 and set(COLUMNS) <= set(rows[0])
+    assert len(rows) == 6 and set(COLUMNS) <= set(rows[0])
     for r in rows:
         k_sg, k_s, k_g = float(r["k_sg_W_mK"]), float(r["k_s_W_mK"]), float(r["k_g_W_mK"])
         assert k_sg == pytest.approx(k_s + k_g)
@@ -56,6 +57,12 @@ def test_results_contract(study):
         assert float(r["flux_imbalance"]) < 5e-3
     by = {(r["structure"], round(float(r["pressure_Pa"]))): float(r["k_sg_W_mK"]) for r in rows}
     assert by[("sc", 101325)] > by[("sc", 2666)]  # gas conduction grows with pressure
+    vacuum = [r for r in rows if float(r["pressure_Pa"]) < 2]  # 0.01 Torr rows: k_s only
+    assert len(vacuum) == 2 and all(float(r["k_g_W_mK"]) == 0 for r in vacuum)
+    k_s = {r["structure"]: float(r["k_s_W_mK"]) for r in rows if float(r["pressure_Pa"]) > 2}
+    for r in vacuum:
+        assert float(r["k_sg_W_mK"]) == pytest.approx(k_s[r["structure"]])
+    assert by[("sc", 1)] < by[("sc", 2666)]
     for name in ("results.json", "report.md", "fig4_k_vs_T.png", "fig6_contributions.png"):
         assert (study / "out" / name).is_file()
 

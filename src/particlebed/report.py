@@ -67,6 +67,78 @@ def contribution_table(rows: list[dict], pressure_Pa: float = 101325.0) -> str:
     return "\n".join(lines) + "\n"
 
 
+def polydisperse_table(rows: list[dict], temperature_K: float = 300.15) -> str:
+    """Markdown: monodisperse (dem) against polydisperse (dem_poly) beds, per D and pressure."""
+    lines = [
+        "| D (um) | P (Torr) | density mono | density poly | CN mono | CN poly | "
+        "k_eff mono | k_eff poly | difference % |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    mono = {
+        (r["diameter_m"], r["pressure_Pa"]): r
+        for r in rows
+        if r["structure"] == "dem" and np.isclose(r["temperature_K"], temperature_K)
+    }
+    for r in sorted(rows, key=lambda r: (r["diameter_m"], r["pressure_Pa"])):
+        if r["structure"] != "dem_poly" or not np.isclose(r["temperature_K"], temperature_K):
+            continue
+        m = mono.get((r["diameter_m"], r["pressure_Pa"]))
+        if m is None:
+            continue
+        lines.append(
+            f"| {r['diameter_m'] * 1e6:.3g} | {r['pressure_Pa'] / TORR:.3g} | "
+            f"{m['packing_density']:.3f} | {r['packing_density']:.3f} | "
+            f"{m['coordination_number']:.2f} | {r['coordination_number']:.2f} | "
+            f"{m['k_eff_W_mK']:.4f} | {r['k_eff_W_mK']:.4f} | "
+            f"{100 * (r['k_eff_W_mK'] / m['k_eff_W_mK'] - 1):+.1f} |"
+        )
+    return "\n".join(lines) + "\n" if len(lines) > 2 else ""
+
+
+def write_study_outputs(
+    out_dir: str | Path,
+    rows: list[dict],
+    structures: dict,
+    measurements: list[dict] | None,
+    timings: dict,
+    notes: list[str],
+) -> Path:
+    """Everything a study writes after its cases: results.csv/json, the paper's figures
+    (Fig. 2c-e profiles, Fig. 4 k vs T and P with ZBS, Fig. 5 deviation, Fig. 6 contributions)
+    and report.md. Returns the report's path."""
+    from particlebed.study import deviation, write_results
+    from particlebed.visuals import study as fig
+    from particlebed.visuals.structure import plot_profiles
+
+    out = Path(out_dir)
+    write_results(rows, out)
+    figures = []
+    fig.plot_k_vs_temperature(rows, out / "fig4_k_vs_T.png", measurements)
+    figures.append("fig4_k_vs_T.png")
+    temps = [
+        t for t in (300.15, 493.15, 693.15) if any(abs(r["temperature_K"] - t) < 1e-6 for r in rows)
+    ]
+    fig.plot_k_vs_pressure(rows, out / "fig4_k_vs_P.png", temps or None)
+    figures.append("fig4_k_vs_P.png")
+    if any(abs(r["pressure_Pa"] - 101325.0) < 1 for r in rows):
+        fig.plot_contributions(rows, out / "fig6_contributions.png")
+        figures.append("fig6_contributions.png")
+    dev = deviation(rows, measurements) if measurements else []
+    if dev:
+        fig.plot_deviation(dev, out / "fig5_deviation.png")
+        figures.append("fig5_deviation.png")
+    for pack in sorted(out.glob("**/packing_*/summary.json")):
+        from particlebed.io.packing import read_csv
+        from particlebed.structure import analyze_packing
+
+        rep = analyze_packing(read_csv(pack.parent / "packing.csv"))
+        rel = pack.parent.relative_to(out)
+        name = "fig2_profiles_" + "_".join(rel.parts) + ".png"
+        plot_profiles(rep, out / name)
+        figures.append(name)
+    return write_report(out, rows, structures, figures, notes, timings, dev)
+
+
 def write_report(
     out_dir: str | Path,
     rows: list[dict],
@@ -87,6 +159,9 @@ def write_report(
         "## Contributions at 760 Torr (paper Fig. 6)\n",
         contribution_table(rows),
     ]
+    poly = polydisperse_table(rows)
+    if poly:
+        parts += ["\n## Monodisperse against polydisperse beds (paper S4), 27 C\n", poly]
     if deviations:
         parts.append("\n## Deviation from measurements (paper Eq. 10)\n")
         parts.append(

@@ -14,12 +14,14 @@ from pathlib import Path
 
 import numpy as np
 
-from particlebed.config import _list_of, _text, build_section, param, validate
+from particlebed.config import _flag, _list_of, _text, build_section, param, validate
 from particlebed.errors import ParameterError
 from particlebed.io.atomic import write_json
 from particlebed.units import parse_length, parse_pressure, parse_temperature
 
 TORR = 101325.0 / 760.0
+#: Pressure of the vacuum rows (the paper's 0.01 Torr), Pa.
+VACUUM_PA = 0.01 * TORR
 COLUMNS = (
     "structure",
     "diameter_m",
@@ -54,6 +56,7 @@ class StudyConfig:
     sc_cells: int = param(4, "", 1, 8, parse=lambda v, p: int(float(v)))
     resolution: str = param("default", parse=_text)
     vacuum: str = param("off", parse=_text)
+    vacuum_row: bool = param(False, parse=_flag)  # add rows at 0.01 Torr: k_eff = k_s + k_r
 
     def __post_init__(self) -> None:
         validate(self)
@@ -113,9 +116,7 @@ def run_study(
     from particlebed.conduction.study import cube_conductivity
     from particlebed.io.packing import read_csv
     from particlebed.packing import make_packing
-    from particlebed.physics.bed_models import zbs_modified_mean_free_path, zehner_bauer_schlunder
-    from particlebed.physics.gas import gas_interface, gas_species
-    from particlebed.physics.radiation import radiative_conductivity
+    from particlebed.physics.gas import gas_interface
     from particlebed.physics.solid import load_material
 
     out = Path(out_dir)
@@ -187,45 +188,54 @@ def run_study(
                 )
         for T, P in conds:
             c = json.loads((cases / _case_name(structure, d, T, P, seed)).read_text())
-            k_r = radiative_conductivity(T, d, eps)
-            gi = gas_interface(study.gas, T + 0.5, P, mat.molar_mass_kg_mol)
-            lmod = zbs_modified_mean_free_path(
-                T + 0.5,
-                P,
-                gi.state.conductivity_W_mK,
-                gi.state.cp_J_kgK,
-                gas_species(study.gas).molar_mass_kg_mol,
-                gi.accommodation_coefficient,
-            )
-            zbs = zehner_bauer_schlunder(
-                1.0 - density,
-                mat.conductivity(T + 0.5),
-                gi.state.conductivity_W_mK,
-                d,
-                T,
-                eps,
-                lmod,
-            ).k_eff_W_mK
-            rows.append(
-                {
-                    "structure": structure,
-                    "diameter_m": d,
-                    "temperature_K": T,
-                    "pressure_Pa": P,
-                    "packing_density": density,
-                    "coordination_number": cn,
-                    "k_sg_W_mK": c["k_sg_W_mK"],
-                    "k_s_W_mK": c["k_s_W_mK"],
-                    "k_g_W_mK": c["k_g_W_mK"],
-                    "k_r_W_mK": k_r,
-                    "k_eff_W_mK": c["k_sg_W_mK"] + k_r,
-                    "k_zbs_W_mK": zbs,
-                    "flux_imbalance": c["flux_imbalance"],
-                    "n_elements": c["n_elements"],
-                    "seed": seed,
-                }
-            )
+            rows.append(_row(study, mat, eps, structure, density, cn, seed, T, P, c))
+        if study.vacuum_row:
+            for T in study.temperatures_K:
+                c = json.loads(
+                    (cases / _case_name(structure, d, T, study.pressures_Pa[0], seed)).read_text()
+                )
+                vac = {**c, "k_sg_W_mK": c["k_s_W_mK"], "k_g_W_mK": 0.0}
+                rows.append(_row(study, mat, eps, structure, density, cn, seed, T, VACUUM_PA, vac))
     return StudyResult(rows, structures, timings)
+
+
+def _row(study, mat, eps, structure, density, cn, seed, T, P, case) -> dict:
+    """One results row: the conduction case plus k_r, k_eff and the ZBS correlation."""
+    from particlebed.physics.bed_models import zbs_modified_mean_free_path, zehner_bauer_schlunder
+    from particlebed.physics.gas import gas_interface, gas_species
+    from particlebed.physics.radiation import radiative_conductivity
+
+    d = study.diameter_m
+    k_r = radiative_conductivity(T, d, eps)
+    gi = gas_interface(study.gas, T + 0.5, P, mat.molar_mass_kg_mol)
+    lmod = zbs_modified_mean_free_path(
+        T + 0.5,
+        P,
+        gi.state.conductivity_W_mK,
+        gi.state.cp_J_kgK,
+        gas_species(study.gas).molar_mass_kg_mol,
+        gi.accommodation_coefficient,
+    )
+    zbs = zehner_bauer_schlunder(
+        1.0 - density, mat.conductivity(T + 0.5), gi.state.conductivity_W_mK, d, T, eps, lmod
+    ).k_eff_W_mK
+    return {
+        "structure": structure,
+        "diameter_m": d,
+        "temperature_K": T,
+        "pressure_Pa": P,
+        "packing_density": density,
+        "coordination_number": cn,
+        "k_sg_W_mK": case["k_sg_W_mK"],
+        "k_s_W_mK": case["k_s_W_mK"],
+        "k_g_W_mK": case["k_g_W_mK"],
+        "k_r_W_mK": k_r,
+        "k_eff_W_mK": case["k_sg_W_mK"] + k_r,
+        "k_zbs_W_mK": zbs,
+        "flux_imbalance": case["flux_imbalance"],
+        "n_elements": case["n_elements"],
+        "seed": seed,
+    }
 
 
 def write_results(rows: list[dict], out_dir: str | Path) -> None:

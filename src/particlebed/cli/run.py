@@ -6,11 +6,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from particlebed.errors import ParameterError
-
-TORR = 101325.0 / 760.0
-PAPER_T_C = (27, 100, 220, 300, 420, 500, 700)
-PAPER_P_TORR = (20, 100, 760)
-PAPER_D = (23e-6, 67e-6, 330e-6)
+from particlebed.units import parse_number
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -24,6 +20,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--out", default="reproduce_out")
     r.add_argument("--quick", action="store_true", help="small beds, coarse meshes, fewer T")
     r.add_argument("--measurements", help="CSV diameter_m,temperature_K,pressure_Pa,k_W_mK")
+    r.add_argument(
+        "--polydisperse", action="store_true", help="also the paper's S4 size distributions"
+    )
+    r.add_argument("--workers", default="1", help="beds run in parallel processes (default 1)")
+    r.add_argument("--dask", metavar="ADDRESS", help="run the beds on this Dask scheduler")
     r.set_defaults(func=run_reproduce)
 
 
@@ -41,40 +42,8 @@ def _measurements(path: str | None) -> list[dict] | None:
     return [{k: float(cols[k][i]) for k in cols} for i in range(n)]
 
 
-def _finish(out: Path, rows, structures, measurements, timings, notes) -> None:
-    from particlebed.report import write_report
-    from particlebed.study import deviation, write_results
-    from particlebed.visuals import study as fig
-    from particlebed.visuals.structure import plot_profiles
-
-    write_results(rows, out)
-    figures = []
-    fig.plot_k_vs_temperature(rows, out / "fig4_k_vs_T.png", measurements)
-    figures.append("fig4_k_vs_T.png")
-    temps = [
-        t for t in (300.15, 493.15, 693.15) if any(abs(r["temperature_K"] - t) < 1e-6 for r in rows)
-    ]
-    fig.plot_k_vs_pressure(rows, out / "fig4_k_vs_P.png", temps or None)
-    figures.append("fig4_k_vs_P.png")
-    if any(abs(r["pressure_Pa"] - 101325.0) < 1 for r in rows):
-        fig.plot_contributions(rows, out / "fig6_contributions.png")
-        figures.append("fig6_contributions.png")
-    dev = deviation(rows, measurements) if measurements else []
-    if dev:
-        fig.plot_deviation(dev, out / "fig5_deviation.png")
-        figures.append("fig5_deviation.png")
-    for pack in sorted(out.glob("packing_*/summary.json")):
-        from particlebed.io.packing import read_csv
-        from particlebed.structure import analyze_packing
-
-        rep = analyze_packing(read_csv(pack.parent / "packing.csv"))
-        name = f"fig2_profiles_{pack.parent.name}.png"
-        plot_profiles(rep, out / name)
-        figures.append(name)
-    write_report(out, rows, structures, figures, notes, timings, dev)
-
-
 def run(args: argparse.Namespace) -> int:
+    from particlebed.report import write_study_outputs
     from particlebed.study import load_study, run_study, with_seed
 
     study, dem = load_study(args.config)
@@ -103,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
         f"mesh resolution {study.resolution}",
         f"k_s from vacuum = {study.vacuum}",
     ]
-    _finish(
+    write_study_outputs(
         out, _seed_stats(rows) if n_seeds > 1 else rows, structures, measurements, timings, notes
     )
     print(
@@ -144,50 +113,20 @@ def _seed_stats(rows: list[dict]) -> list[dict]:
 
 
 def run_reproduce(args: argparse.Namespace) -> int:
-    from particlebed.dem import PackingConfig
-    from particlebed.study import StudyConfig, run_study
+    from particlebed.report import write_study_outputs
+    from particlebed.reproduce import reproduce
 
-    out = Path(args.out)
     measurements = _measurements(args.measurements)
-    temps = tuple(t + 273.15 for t in ((27, 220, 420) if args.quick else PAPER_T_C))
-    press = tuple(p * TORR for p in PAPER_P_TORR)
-    t0 = time.perf_counter()
-    rows, structures, timings = [], {}, {}
-    for d in PAPER_D:
-        if args.quick:
-            dem = PackingConfig(
-                diameter_m=d,
-                n_particles=1000,
-                box_D=(8.0, 8.0, 12.0),
-                speed_tolerance_m_s=1e-3,
-                max_settle_chunks=10,
-            )
-            study = StudyConfig(
-                diameter_m=d,
-                temperatures_K=temps,
-                pressures_Pa=press,
-                edge_D=3.0,
-                sc_cells=2,
-                resolution="quick",
-            )
-        else:
-            # settled by KE (as the deck) or when nothing moves faster than 1 % of the inflow
-            # speed: cohesive 23 um beds otherwise ring on until the chunk cap
-            dem = PackingConfig(diameter_m=d, speed_tolerance_m_s=1e-3)
-            study = StudyConfig(diameter_m=d, temperatures_K=temps, pressures_Pa=press)
-        res = run_study(study, dem, out / f"D{d * 1e6:.0f}um")
-        rows += res.rows
-        structures[d] = res.structures
-        for k, v in res.timings_s.items():
-            timings[f"{k}_{d * 1e6:.0f}um"] = v
-    timings["total"] = time.perf_counter() - t0
-    notes = [
-        "quick: 1000-particle 8 x 8 x 12 D beds, 3 D cubes, 2-cell SC, quick meshes"
-        if args.quick
-        else "full: paper boxes (4500 particles), 4 D cubes, 4-cell SC",
-        "k_s from the solid-only solve (see docs/conduction.md on the 0.01 Torr variant)",
-        "measured packing densities are the paper's Table 2; no measured k is shipped",
-    ]
-    _finish(out, rows, structures, measurements, timings, notes)
-    print(f"wrote {out}/results.csv and report.md ({len(rows)} rows, {timings['total']:.0f} s)")
+    res = reproduce(
+        args.out,
+        quick=args.quick,
+        polydisperse=args.polydisperse,
+        workers=int(parse_number(args.workers, "workers")),
+        dask_address=args.dask,
+    )
+    write_study_outputs(args.out, res.rows, res.structures, measurements, res.timings_s, res.notes)
+    print(
+        f"wrote {args.out}/results.csv and report.md ({len(res.rows)} rows, "
+        f"{res.timings_s['total']:.0f} s)"
+    )
     return 0

@@ -1,0 +1,176 @@
+"""The paper's study in one call (behind `particlebed reproduce`).
+
+Three silica beds (23, 67, 330 um), DEM and simple-cubic structures, T0 in
+{27, 100, 220, 300, 420, 500, 700} C, P in {20, 100, 760} Torr plus vacuum. Each bed (and, with
+``polydisperse=True``, each polydisperse bed of the paper's S4 size spreads) is one task; a task
+writes its own folder with per-condition result files, so a killed run resumes where it stopped.
+Tasks run one after the other, on a local process pool (``workers > 1``) or on a Dask cluster
+(``dask_address``); the results are the same.
+"""
+
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+TORR = 101325.0 / 760.0
+PAPER_T_C = (27, 100, 220, 300, 420, 500, 700)
+QUICK_T_C = (27, 220, 420)
+PAPER_P_TORR = (20, 100, 760)
+PAPER_D = (23e-6, 67e-6, 330e-6)
+#: Paper S4: standard deviations of the measured size distributions (m).
+PAPER_D_STD = {23e-6: 2.7e-6, 67e-6: 4.1e-6, 330e-6: 22.8e-6}
+
+
+@dataclass(frozen=True)
+class ReproduceTask:
+    """One bed of the study: a diameter, mono- or polydisperse, quick or full settings."""
+
+    diameter_m: float
+    polydisperse: bool
+    quick: bool
+    out_dir: str
+
+    @property
+    def label(self) -> str:
+        return f"D{self.diameter_m * 1e6:.0f}um" + ("_poly" if self.polydisperse else "")
+
+
+@dataclass(frozen=True)
+class ReproduceResult:
+    rows: list[dict]
+    structures: dict = field(default_factory=dict)
+    timings_s: dict = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+
+
+def task_configs(task: ReproduceTask):
+    """(StudyConfig, PackingConfig) of a task."""
+    from particlebed.dem import PackingConfig
+    from particlebed.study import StudyConfig
+
+    d = task.diameter_m
+    temps = tuple(t + 273.15 for t in (QUICK_T_C if task.quick else PAPER_T_C))
+    press = tuple(p * TORR for p in PAPER_P_TORR)
+    std = PAPER_D_STD[d] if task.polydisperse else 0.0
+    structures = ("dem",) if task.polydisperse else ("dem", "sc")
+    if task.quick:
+        dem = PackingConfig(
+            diameter_m=d,
+            diameter_std_m=std,
+            n_particles=1000,
+            box_D=(8.0, 8.0, 12.0),
+            speed_tolerance_m_s=1e-3,
+            max_settle_chunks=10,
+        )
+        study = StudyConfig(
+            diameter_m=d,
+            temperatures_K=temps,
+            pressures_Pa=press,
+            structures=structures,
+            edge_D=3.0,
+            sc_cells=2,
+            resolution="quick",
+            vacuum_row=True,
+        )
+    else:
+        # settled by KE (as the deck) or when nothing moves faster than 1 % of the inflow
+        # speed: cohesive 23 um beds otherwise ring on until the chunk cap
+        dem = PackingConfig(diameter_m=d, diameter_std_m=std, speed_tolerance_m_s=1e-3)
+        study = StudyConfig(
+            diameter_m=d,
+            temperatures_K=temps,
+            pressures_Pa=press,
+            structures=structures,
+            vacuum_row=True,
+        )
+    return study, dem
+
+
+def run_task(task: ReproduceTask):
+    """Run one bed; returns (rows, structures, timings). Top-level so that pools can pickle it."""
+    from particlebed.study import run_study
+
+    study, dem = task_configs(task)
+    res = run_study(study, dem, Path(task.out_dir) / task.label, progress=False)
+    rows = res.rows
+    structures = res.structures
+    if task.polydisperse:
+        for r in rows:
+            r["structure"] = "dem_poly"
+        structures = {"dem_poly": structures["dem"]}
+    return rows, structures, {f"{k}_{task.label}": v for k, v in res.timings_s.items()}
+
+
+def reproduce(
+    out_dir: str | Path,
+    quick: bool = False,
+    polydisperse: bool = False,
+    workers: int = 1,
+    dask_address: str | None = None,
+    progress: bool | None = None,
+) -> ReproduceResult:
+    """Run the paper's study into ``out_dir`` (see module docstring); tables and figures are
+    written by :func:`particlebed.report.write_study_outputs`."""
+    from tqdm import tqdm
+
+    from particlebed.errors import ParameterError
+
+    if not 1 <= int(workers) <= 64:
+        raise ParameterError("workers", workers, ">= 1 and <= 64")
+    out = Path(out_dir)
+    tasks = [ReproduceTask(d, False, quick, str(out)) for d in PAPER_D]
+    if polydisperse:
+        tasks += [ReproduceTask(d, True, quick, str(out)) for d in PAPER_D]
+    t0 = time.perf_counter()
+    show = sys.stderr.isatty() if progress is None else progress
+    bar = tqdm(total=len(tasks), desc="beds", disable=not show, file=sys.stderr)
+    results = []
+    if dask_address:
+        try:
+            from dask.distributed import Client, as_completed
+        except ImportError:
+            raise ParameterError(
+                "dask",
+                dask_address,
+                "an installed dask.distributed (pip install 'particlebed[dask]')",
+            ) from None
+        client = Client(dask_address)
+        futures = client.map(run_task, tasks, pure=False)
+        for fut in as_completed(futures):
+            results.append(fut.result())
+            bar.update()
+        client.close()
+    elif workers > 1:
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        with ProcessPoolExecutor(int(workers)) as pool:
+            for fut in as_completed([pool.submit(run_task, t) for t in tasks]):
+                results.append(fut.result())
+                bar.update()
+    else:
+        for t in tasks:
+            results.append(run_task(t))
+            bar.update()
+    bar.close()
+    rows, structures, timings = [], {}, {}
+    for task_rows, task_structures, task_timings in results:
+        rows += task_rows
+        d = task_rows[0]["diameter_m"]
+        structures.setdefault(d, {}).update(task_structures)
+        timings.update(task_timings)
+    rows.sort(key=lambda r: (r["structure"], r["diameter_m"], r["temperature_K"], r["pressure_Pa"]))
+    timings["total"] = time.perf_counter() - t0
+    notes = [
+        "quick: 1000-particle 8 x 8 x 12 D beds, 3 D cubes, 2-cell SC, quick meshes"
+        if quick
+        else "full: paper boxes (4500 particles), 4 D cubes, 4-cell SC",
+        "k_s from the solid-only solve (see docs/conduction.md on the 0.01 Torr variant); the "
+        "vacuum rows (0.01 Torr) are k_s + k_r",
+        "measured packing densities are the paper's Table 2; no measured k is shipped",
+    ]
+    if polydisperse:
+        notes.append(
+            "dem_poly: normal size distributions of paper S4 (23 +- 2.7, 67 +- 4.1, 330 +- 22.8 um)"
+        )
+    return ReproduceResult(rows, structures, timings, notes)

@@ -1,0 +1,52 @@
+"""`reproduce` plumbing: tasks, polydisperse relabelling, the report's comparison table."""
+
+import importlib.util
+
+import pytest
+
+from particlebed import reproduce as rp
+from particlebed.errors import ParameterError
+from particlebed.report import polydisperse_table
+
+
+def _fake_task(task):
+    structure = "dem_poly" if task.polydisperse else "dem"
+    rows = [
+        {
+            "structure": structure,
+            "diameter_m": task.diameter_m,
+            "temperature_K": 300.15,
+            "pressure_Pa": 101325.0,
+            "packing_density": 0.55 if task.polydisperse else 0.57,
+            "coordination_number": 4.5,
+            "k_eff_W_mK": 0.2 if task.polydisperse else 0.21,
+        }
+    ]
+    return rows, {structure: {"packing_density": rows[0]["packing_density"]}}, {"dem": 1.0}
+
+
+def test_tasks_cover_the_paper_grid():
+    study, dem = rp.task_configs(rp.ReproduceTask(23e-6, True, False, "x"))
+    assert len(study.temperatures_K) == 7 and len(study.pressures_Pa) == 3
+    assert study.vacuum_row and study.structures == ("dem",)
+    assert dem.diameter_std_m == pytest.approx(2.7e-6) and dem.n_particles == 4500
+    quick, _ = rp.task_configs(rp.ReproduceTask(330e-6, False, True, "x"))
+    assert quick.structures == ("dem", "sc") and quick.resolution == "quick"
+
+
+def test_reproduce_collects_every_bed(monkeypatch, tmp_path):
+    monkeypatch.setattr(rp, "run_task", _fake_task)
+    res = rp.reproduce(tmp_path, quick=True, polydisperse=True, progress=False)
+    assert len(res.rows) == 6
+    assert {r["structure"] for r in res.rows} == {"dem", "dem_poly"}
+    assert set(res.structures) == set(rp.PAPER_D)
+    table = polydisperse_table(res.rows)
+    assert table.count("\n") == 5 and "-4.8" in table  # 0.2 / 0.21 - 1
+
+
+def test_bad_options(tmp_path):
+    with pytest.raises(ParameterError, match="workers"):
+        rp.reproduce(tmp_path, workers=0)
+    if importlib.util.find_spec("distributed") is None:
+        with pytest.raises(ParameterError, match="dask"):
+            rp.reproduce(tmp_path, dask_address="tcp://127.0.0.1:8786")
