@@ -87,6 +87,9 @@ class ConductionProblem:
         self.top = np.concatenate([mesh.top, dup[mesh.top][dup[mesh.top] >= 0]])
         self.assembly_time_s = time.perf_counter() - t0
         self._x_prev: dict[str, np.ndarray] = {}
+        # AMG hierarchy per key, reused as the preconditioner of later conditions (the matrix
+        # changes only in its coefficients); rebuilt when CG needs far more iterations
+        self._amg: dict[str, tuple] = {}
 
     @staticmethod
     def _anchored_nodes(A: sp.csr_matrix, fixed: np.ndarray) -> np.ndarray:
@@ -168,19 +171,49 @@ class ConductionProblem:
         rhs = -(A[free][:, fixed] @ u[fixed])
         it = 0
         if free.any():
-            ml = pyamg.smoothed_aggregation_solver(Aff, symmetry="symmetric", max_coarse=500)
-            M = ml.aspreconditioner(cycle="V")
             x0 = self._x_prev.get(key)
             if x0 is None or x0.size != free.sum():
                 x0 = np.full(free.sum(), 0.5)
+            # reuse the hierarchy only for nearby coefficients (within a factor 2 in k_g/k_s
+            # and in the interface conductance): far away it preconditions badly
+            coeffs = np.log10([max(k_g / k_s, 1e-300), max((h or 0.0) / k_s, 1e-300)])
+            cached = self._amg.get(key)
+            reuse = (
+                cached is not None
+                and cached[0] == Aff.shape
+                and bool(np.all(np.abs(cached[3] - coeffs) < 0.3))
+            )
+            for _attempt in (0, 1):
+                if not reuse:
+                    ml = pyamg.smoothed_aggregation_solver(
+                        Aff, symmetry="symmetric", max_coarse=500
+                    )
+                    cached = (Aff.shape, ml.aspreconditioner(cycle="V"), None, coeffs)
+                it = 0
 
-            def count(_):
-                nonlocal it
-                it += 1
+                def count(_):
+                    nonlocal it
+                    it += 1
 
-            x, info = cg(Aff, rhs, x0=x0, rtol=rtol, atol=0.0, M=M, maxiter=2000, callback=count)
+                limit = 2000 if not reuse or cached[2] is None else 2 * cached[2] + 20
+                x, info = cg(
+                    Aff,
+                    rhs,
+                    x0=x0,
+                    rtol=rtol,
+                    atol=0.0,
+                    M=cached[1],
+                    maxiter=limit,
+                    callback=count,
+                )
+                if info == 0 or not reuse:
+                    break
+                reuse = False  # the old hierarchy no longer fits: build a new one
             if info != 0:
                 raise RuntimeError(f"CG did not converge ({info}) after {it} iterations")
+            if cached[2] is None:
+                cached = (cached[0], cached[1], it, cached[3])
+            self._amg[key] = cached
             u[free] = x
             self._x_prev[key] = x
         r = A @ u

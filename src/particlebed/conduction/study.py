@@ -7,7 +7,7 @@ paper, or the gas switched off) gives k_s; k_g = k_sg - k_s.
 """
 
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
@@ -94,11 +94,21 @@ def cube_conductivity(
     cases = []
     conds = [(T, P) for T in temperatures_K for P in pressures_Pa]
     todo = conds if progress is None else progress(conds)
+    unit_solid = None  # solid-only problem: linear in k_s, so one solve serves every T
     for T, P in todo:
         tm = T + 0.5
         ks = material.conductivity(tm)
         if vacuum == "off":
-            vac = problem.solve(ks, 0.0, None, key="vacuum")
+            if unit_solid is None:
+                unit_solid = problem.solve(1.0, 0.0, None, key="vacuum")
+            vac = replace(
+                unit_solid,
+                k_W_mK=ks * unit_solid.k_W_mK,
+                flux_top=ks * unit_solid.flux_top,
+                flux_bottom=ks * unit_solid.flux_bottom,
+                k_s_W_mK=ks,
+                solve_time_s=0.0,
+            )
         else:
             gi = gas_interface(gas, tm, VACUUM_PA, material.molar_mass_kg_mol)
             vac = problem.solve(
