@@ -15,7 +15,7 @@ from pathlib import Path
 
 TORR = 101325.0 / 760.0
 PAPER_T_C = (27, 100, 220, 300, 420, 500, 700)
-QUICK_T_C = (27, 220, 420)
+QUICK_T_C = (27, 220, 420, 700)  # Fig. 4d-f temperatures and Fig. 6 (700 C)
 PAPER_P_TORR = (20, 100, 760)
 PAPER_D = (23e-6, 67e-6, 330e-6)
 #: Paper S4: standard deviations of the measured size distributions (m).
