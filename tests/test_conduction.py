@@ -145,3 +145,10 @@ def test_cli_bad_input(capsys, tmp_path):
     assert "volume_fraction" in capsys.readouterr().err
     assert main(["conductivity"]) == 2
     assert "structure" in capsys.readouterr().err
+    from particlebed.io.packing import write_csv
+    from particlebed.structure.lattice import lattice_packing
+
+    small = write_csv(lattice_packing("sc", 1e-3, (6, 6, 6)), tmp_path / "small.csv")
+    assert main(["conductivity", str(small), "--cube", "4"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("particlebed conductivity: error: cube") and err.count("\n") == 1

@@ -3,9 +3,9 @@
 The paper chose a and b by hand so that the DEM beds had the measured bulk densities (issue 5,
 item 4). Here the search is automatic. More cohesion makes a looser bed, so the bulk packing
 density falls monotonically with a (up to the scatter of one random packing, about 0.01 for a
-short run of 23 um spheres in the small box). For one size, ``calibrate_cohesion`` brackets the target in
-log a (factors of 4 outwards from the start value), then narrows the bracket by interpolation in
-log a until the density is within ``tolerance`` of the target. For several sizes,
+short run of 23 um spheres in the small box). For one size, ``calibrate_cohesion`` brackets the
+target in log a (factors of 4 outwards from the start value), then narrows the bracket by
+interpolation in log a until the density is within ``tolerance`` of the target. For several sizes,
 ``calibrate_cohesion_sizes`` calibrates each size with b fixed and then fits
 log k_c = log a - b log D by least squares, which gives both a and b.
 
