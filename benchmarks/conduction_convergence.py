@@ -3,7 +3,7 @@
     python benchmarks/conduction_convergence.py sc --diameter 330e-6
     python benchmarks/conduction_convergence.py dem --packing runs/p330/packing.csv
     python benchmarks/conduction_convergence.py dem --packing runs/p330/packing.csv \
-        --resolutions quick --edge 3 --shifts 0,0,0 1,0,0 0,1,0 -1,-1,0   # cube position (S2)
+        --resolutions quick --edge 3 --shifts 0,0,0 1,0,0 0,1,0   # cube position (S2)
 
 Prints k_sg at 760 and 20 Torr and k_s for the resolutions quick / default / fine, with
 element counts, unknowns per second of the solves and wall times.
