@@ -32,7 +32,7 @@ class MeshResolution:
     gap_min_size_D: float = 0.01
     grading: float = 0.3
     min_size_D: float = 1e-6
-    algorithm_3d: int = 1  # Delaunay: with its optimiser faster than HXT on these cubes (docs)
+    algorithm_3d: int = 10  # HXT (Delaunay, 1, was faster on one cube and 3x slower on another)
 
     def scaled(self, factor: float) -> "MeshResolution":
         """All sizes multiplied by ``factor`` (convergence studies)."""
