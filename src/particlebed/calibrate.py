@@ -88,16 +88,13 @@ def short_run(material: SolidMaterial | None = None) -> Measure:
     return measure
 
 
+#: PackingConfig fields of the short calibration runs (the rest is the paper's setup).
+CALIBRATION_SETUP = {"n_particles": 1200, "box_D": (8.0, 8.0, 16.0), "speed_tolerance_m_s": 1e-3}
+
+
 def calibration_config(diameter_m: float, **overrides) -> PackingConfig:
     """The paper's setup for one size in the smaller calibration box (8 x 8 x 16 D, 1200)."""
-    base = dict(
-        diameter_m=diameter_m,
-        n_particles=1200,
-        box_D=(8.0, 8.0, 16.0),
-        speed_tolerance_m_s=1e-3,
-    )
-    base.update(overrides)
-    return PackingConfig(**base)
+    return PackingConfig(**{**CALIBRATION_SETUP, "diameter_m": diameter_m, **overrides})
 
 
 def calibrate_cohesion(

@@ -22,8 +22,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--cohesion-b", help="b, fixed for one size (default 2)")
     p.add_argument("--tolerance", default="0.01", help="accepted |density - target| (0.01)")
     p.add_argument("--max-runs", default="8", help="short DEM runs per size (default 8)")
-    p.add_argument("--particles", "-N", default="1200", help="spheres per run (default 1200)")
-    p.add_argument("--box", nargs=3, default=("8", "8", "16"), help="box in D (8 8 16)")
+    p.add_argument("--particles", "-N", help="spheres per run (default 1200)")
+    p.add_argument("--box", nargs=3, help="box in D (default 8 8 16)")
     p.add_argument("--softening", help="E_dem = E / softening (default 1000)")
     p.add_argument("--seed", help="random seed")
     p.add_argument("--solid", default="silica")
@@ -34,6 +34,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from particlebed.calibrate import (
+        CALIBRATION_SETUP,
         calibrate_cohesion,
         calibrate_cohesion_sizes,
         short_run,
@@ -55,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     def make_config(d: float) -> PackingConfig:
         return build_section(
             PackingConfig,
-            {"speed_tolerance_m_s": 1e-3},
+            CALIBRATION_SETUP,
             {
                 "diameter_m": d,
                 "n_particles": args.particles,
