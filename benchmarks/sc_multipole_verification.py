@@ -17,7 +17,7 @@ from particlebed.conduction.geometry import lattice_cube
 from particlebed.conduction.mesh import RESOLUTIONS
 from particlebed.conduction.study import plain_conductivity
 from particlebed.physics.lattice_multipole import simple_cubic_multipole
-from particlebed.structure.lattice import lattice_solid_fraction
+from particlebed.structure.lattice import lattice_gap_for_fraction
 
 
 def richardson(coarse: float, fine: float, h_ratio: float) -> float:
@@ -32,14 +32,13 @@ def main() -> None:
     ap.add_argument("--ratios", type=float, nargs="+", default=[10.0, 100.0])
     ap.add_argument("--scales", type=float, nargs="+", default=[0.5, 0.35, 0.25])
     args = ap.parse_args()
-    touching = lattice_solid_fraction("sc")
     print(
         "| f | k_s/k_m | multipole k/k_m (order) | FEM finest (tets) | error | "
         "Richardson | error | FEM wall (s) |"
     )
     print("|---|---|---|---|---|---|---|---|")
     for f in args.fractions:
-        geom = lattice_cube("sc", 1.0, None, 1, gap_D=(touching / f) ** (1 / 3) - 1)
+        geom = lattice_cube("sc", 1.0, None, 1, gap_D=lattice_gap_for_fraction("sc", f))
         for ratio in args.ratios:
             exact = simple_cubic_multipole(f, ratio, 1.0)
             values, tets = [], 0

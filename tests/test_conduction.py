@@ -48,10 +48,11 @@ def test_dense_sc_array_matches_the_multipole_solution():
     from particlebed.conduction.mesh import RESOLUTIONS
     from particlebed.conduction.study import plain_conductivity
     from particlebed.physics.lattice_multipole import simple_cubic_multipole
+    from particlebed.structure.lattice import lattice_gap_for_fraction
 
     f = 0.3
     exact = simple_cubic_multipole(f, 10.0, 1.0).k_eff_W_mK
-    geom = lattice_cube("sc", 1.0, None, 1, gap_D=(np.pi / 6 / f) ** (1 / 3) - 1)
+    geom = lattice_cube("sc", 1.0, None, 1, gap_D=lattice_gap_for_fraction("sc", f))
     k = [
         plain_conductivity(geom, 10.0, 1.0, None, RESOLUTIONS["default"].scaled(s))[0]
         .cases[0]

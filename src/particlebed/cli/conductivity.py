@@ -153,15 +153,10 @@ def _lattice_gap(args: argparse.Namespace) -> float | None:
     if args.gap is not None and args.volume_fraction is not None:
         raise ParameterError("volume_fraction", args.volume_fraction, "either --gap or this")
     if args.volume_fraction is not None:
-        from particlebed.structure.lattice import lattice_solid_fraction
+        from particlebed.structure.lattice import lattice_gap_for_fraction
 
-        touching = lattice_solid_fraction(args.lattice)
         f = parse_number(args.volume_fraction, "volume_fraction")
-        if not 0.0 < f < touching:
-            raise ParameterError(
-                "volume_fraction", f, f"> 0 and < {touching:.6f} (touching {args.lattice} spheres)"
-            )
-        return (touching / f) ** (1.0 / 3.0) - 1.0
+        return lattice_gap_for_fraction(args.lattice, f)
     return None if args.gap is None else parse_number(args.gap, "gap")
 
 

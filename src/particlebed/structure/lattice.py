@@ -51,3 +51,13 @@ def lattice_packing(
 def lattice_solid_fraction(kind: str) -> float:
     """Solid fraction of touching spheres: SC pi/6, BCC pi sqrt(3)/8, FCC pi/(3 sqrt 2)."""
     return {"sc": np.pi / 6, "bcc": np.pi * np.sqrt(3) / 8, "fcc": np.pi / (3 * np.sqrt(2))}[kind]
+
+
+def lattice_gap_for_fraction(kind: str, solid_fraction: float) -> float:
+    """Nearest-neighbour gap (in D) of a non-touching ``kind`` lattice at ``solid_fraction``."""
+    touching = lattice_solid_fraction(kind)
+    if not 0.0 < solid_fraction < touching:
+        raise ParameterError(
+            "volume_fraction", solid_fraction, f"> 0 and < {touching:.6f} (touching {kind} spheres)"
+        )
+    return (touching / solid_fraction) ** (1.0 / 3.0) - 1.0
