@@ -186,14 +186,15 @@ def run_study(
                     cases / _case_name(structure, d, c.temperature_K, c.pressure_Pa, seed),
                     {**asdict(c), "n_elements": result.n_elements},
                 )
-        for T, P in conds:
-            c = json.loads((cases / _case_name(structure, d, T, P, seed)).read_text())
+        solved = {
+            (T, P): json.loads((cases / _case_name(structure, d, T, P, seed)).read_text())
+            for T, P in conds
+        }
+        for (T, P), c in solved.items():
             rows.append(_row(study, mat, eps, structure, density, cn, seed, T, P, c))
         if study.vacuum_row:
             for T in study.temperatures_K:
-                c = json.loads(
-                    (cases / _case_name(structure, d, T, study.pressures_Pa[0], seed)).read_text()
-                )
+                c = solved[(T, study.pressures_Pa[0])]
                 vac = {**c, "k_sg_W_mK": c["k_s_W_mK"], "k_g_W_mK": 0.0}
                 rows.append(_row(study, mat, eps, structure, density, cn, seed, T, VACUUM_PA, vac))
     return StudyResult(rows, structures, timings)
