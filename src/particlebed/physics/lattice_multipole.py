@@ -78,15 +78,20 @@ def _spherical(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 @lru_cache(maxsize=4)
-def _continuum_weights(n_theta: int = 200) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Quadrature on the unit sphere (Gauss-Legendre in cos theta x trapezoid in phi)."""
+def _continuum_weights(
+    n_theta: int = 200,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Quadrature on the unit sphere (Gauss-Legendre in cos theta x trapezoid in phi): theta,
+    phi, weights and max(|x|, |y|, |z|) of each direction (the cube's face distance)."""
     x, w = np.polynomial.legendre.leggauss(n_theta)
     n_phi = 2 * n_theta
     phi = 2.0 * pi * np.arange(n_phi) / n_phi
     theta = np.arccos(x)
     tt, pp = np.meshgrid(theta, phi, indexing="ij")
     ww = np.repeat(w[:, None], n_phi, axis=1) * (2.0 * pi / n_phi)
-    return tt.ravel(), pp.ravel(), ww.ravel()
+    t, p = tt.ravel(), pp.ravel()
+    u = np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)], axis=1)
+    return t, p, ww.ravel(), np.max(np.abs(u), axis=1)
 
 
 def _half_width(order: int) -> int:
@@ -107,9 +112,8 @@ def simple_cubic_lattice_sum(order: int, m: int, half_width: int | None = None) 
     half_width = _half_width(order) if half_width is None else half_width
     rho, theta, phi = _sph_cache(half_width)
     direct = np.sum(greengard_harmonic(order, m, theta, phi) / rho ** (order + 1))
-    t, p, w = _continuum_weights()
-    u = np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)], axis=1)
-    face = np.max(np.abs(u), axis=1) ** (order - 2)
+    t, p, w, u_max = _continuum_weights()
+    face = u_max ** (order - 2)
     h = half_width + 0.5
     tail = h ** (2 - order) / (order - 2) * np.sum(w * face * greengard_harmonic(order, m, t, p))
     return complex(direct + tail)
