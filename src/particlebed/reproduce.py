@@ -54,36 +54,22 @@ def task_configs(task: ReproduceTask):
     press = tuple(p * TORR for p in PAPER_P_TORR)
     std = PAPER_D_STD[d] if task.polydisperse else 0.0
     structures = ("dem",) if task.polydisperse else ("dem", "sc")
+    # settled by KE (as the deck) or when nothing moves faster than 1 % of the inflow speed:
+    # cohesive 23 um beds otherwise ring on until the chunk cap
+    dem_setup = {"speed_tolerance_m_s": 1e-3}
+    study_setup = {}
     if task.quick:
-        dem = PackingConfig(
-            diameter_m=d,
-            diameter_std_m=std,
-            n_particles=1000,
-            box_D=(8.0, 8.0, 12.0),
-            speed_tolerance_m_s=1e-3,
-            max_settle_chunks=10,
-        )
-        study = StudyConfig(
-            diameter_m=d,
-            temperatures_K=temps,
-            pressures_Pa=press,
-            structures=structures,
-            edge_D=3.0,
-            sc_cells=2,
-            resolution="quick",
-            vacuum_row=True,
-        )
-    else:
-        # settled by KE (as the deck) or when nothing moves faster than 1 % of the inflow
-        # speed: cohesive 23 um beds otherwise ring on until the chunk cap
-        dem = PackingConfig(diameter_m=d, diameter_std_m=std, speed_tolerance_m_s=1e-3)
-        study = StudyConfig(
-            diameter_m=d,
-            temperatures_K=temps,
-            pressures_Pa=press,
-            structures=structures,
-            vacuum_row=True,
-        )
+        dem_setup.update(n_particles=1000, box_D=(8.0, 8.0, 12.0), max_settle_chunks=10)
+        study_setup = {"edge_D": 3.0, "sc_cells": 2, "resolution": "quick"}
+    dem = PackingConfig(diameter_m=d, diameter_std_m=std, **dem_setup)
+    study = StudyConfig(
+        diameter_m=d,
+        temperatures_K=temps,
+        pressures_Pa=press,
+        structures=structures,
+        vacuum_row=True,
+        **study_setup,
+    )
     return study, dem
 
 
