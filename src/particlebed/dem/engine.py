@@ -231,34 +231,58 @@ class PourSimulation:
     def _steps(self, n_steps: int) -> None:
         """Advance ``n_steps`` velocity-Verlet steps (the list is rebuilt when needed), never
         beyond ``config.max_time_s``."""
-        if self.config.max_time_s is not None:
-            n_steps = min(n_steps, int(np.ceil((self.config.max_time_s - self.t) / self.dt - 1e-9)))
-        t0 = time.perf_counter()
-        half = 0.5 * self.dt
-        g = self.config.gravity_m_s2
-        shaking = self.shake_start_t is not None
         c = self.config
-        if shaking:
+        if c.max_time_s is not None:
+            n_steps = min(n_steps, int(np.ceil((c.max_time_s - self.t) / self.dt - 1e-9)))
+        t0 = time.perf_counter()
+        amp = omega = shake_t0 = 0.0
+        if self.shake_start_t is not None:
             amp = c.shake_amplitude_D * c.diameter_m
             omega = sqrt(c.shake_acceleration_g * 9.81 / amp)
-        for _ in range(n_steps):
-            kernels.kick(
-                self.v, self.w, self.fbuf, self.tbuf, self.mass, self.inertia, self.n, half, g
+            shake_t0 = self.shake_start_t
+        resume = False
+        while n_steps > 0:
+            done, rebuild = kernels.advance(
+                self.x,
+                self.v,
+                self.w,
+                self.radius,
+                self.mass,
+                self.inertia,
+                self.n,
+                self.start,
+                self.nbr,
+                self.hist,
+                self.bounds,
+                self.fbuf,
+                self.tbuf,
+                self.law.law,
+                self.p,
+                self.p_wall,
+                self.box,
+                self.whist,
+                self.dt,
+                c.rolling_friction,
+                c.gravity_m_s2,
+                self.x_ref,
+                0.5 * self.skin,
+                n_steps,
+                resume,
+                self.t,
+                shake_t0,
+                amp,
+                omega,
             )
-            dmax = kernels.drift(self.x, self.v, self.n, self.dt, self.x_ref)
-            self.t += self.dt
-            self.step += 1
-            self.particle_steps += self.n
-            if shaking:
-                ph = omega * (self.t - self.shake_start_t)
-                self.z_bottom = amp * np.sin(ph)
-                self.v_wall = amp * omega * np.cos(ph)
-            if dmax > 0.5 * self.skin:
+            self.step += done
+            self.particle_steps += self.n * done
+            self.t += done * self.dt
+            n_steps -= done
+            if amp > 0.0:
+                self.z_bottom = amp * np.sin(omega * (self.t - shake_t0))
+                self.v_wall = amp * omega * np.cos(omega * (self.t - shake_t0))
+            resume = rebuild
+            if rebuild:
                 self._rebuild()
-            self._forces()
-            kernels.kick(
-                self.v, self.w, self.fbuf, self.tbuf, self.mass, self.inertia, self.n, half, g
-            )
         self.timings["steps"] += time.perf_counter() - t0
 
     def energy_ratio(self) -> tuple[float, float]:

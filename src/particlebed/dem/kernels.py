@@ -7,6 +7,7 @@ the integrator sums the buffers. Walls are the planes x = 0, x = Lx, y = 0, y = 
 
 from math import pi, sqrt
 
+import numpy as np
 from numba import njit, prange
 
 from particlebed.dem._numba import JIT
@@ -216,42 +217,134 @@ def _rolling(i, j, w, tb, torque):
 
 
 @njit(parallel=True, **JIT)
-def kick(v, w, fbuf, tbuf, mass, inertia, n, half_dt, gravity):
-    """v += dt/2 (F/m + g); w += dt/2 T/I, summing the per-thread buffers."""
+def kick_drift(x, v, w, fbuf, tbuf, mass, inertia, n, kick_dt, drift_dt, gravity, x_ref, d2_chunk):
+    """v += kick_dt (F/m + g), w += kick_dt T/I (summing the per-thread buffers), then
+    x += drift_dt v, in one pass; ``d2_chunk[c]`` gets the largest squared displacement from
+    ``x_ref`` (the last list build) in chunk c of the particle range."""
     nb = fbuf.shape[0]
-    for i in prange(n):
-        fx = fy = fz = tx = ty = tz = 0.0
-        for b in range(nb):
-            fx += fbuf[b, i, 0]
-            fy += fbuf[b, i, 1]
-            fz += fbuf[b, i, 2]
-            tx += tbuf[b, i, 0]
-            ty += tbuf[b, i, 1]
-            tz += tbuf[b, i, 2]
-        a = half_dt / mass[i]
-        v[i, 0] += a * fx
-        v[i, 1] += a * fy
-        v[i, 2] += a * fz - half_dt * gravity
-        b_ = half_dt / inertia[i]
-        w[i, 0] += b_ * tx
-        w[i, 1] += b_ * ty
-        w[i, 2] += b_ * tz
+    n_chunks = d2_chunk.size
+    for c in prange(n_chunks):
+        d2max = 0.0
+        for i in range(c * n // n_chunks, (c + 1) * n // n_chunks):
+            fx = fy = fz = tx = ty = tz = 0.0
+            for b in range(nb):
+                fx += fbuf[b, i, 0]
+                fy += fbuf[b, i, 1]
+                fz += fbuf[b, i, 2]
+                tx += tbuf[b, i, 0]
+                ty += tbuf[b, i, 1]
+                tz += tbuf[b, i, 2]
+            a = kick_dt / mass[i]
+            v[i, 0] += a * fx
+            v[i, 1] += a * fy
+            v[i, 2] += a * fz - kick_dt * gravity
+            b_ = kick_dt / inertia[i]
+            w[i, 0] += b_ * tx
+            w[i, 1] += b_ * ty
+            w[i, 2] += b_ * tz
+            x[i, 0] += drift_dt * v[i, 0]
+            x[i, 1] += drift_dt * v[i, 1]
+            x[i, 2] += drift_dt * v[i, 2]
+            dx = x[i, 0] - x_ref[i, 0]
+            dy = x[i, 1] - x_ref[i, 1]
+            dz = x[i, 2] - x_ref[i, 2]
+            d2max = max(d2max, dx * dx + dy * dy + dz * dz)
+        d2_chunk[c] = d2max
 
 
-@njit(parallel=True, **JIT)
-def drift(x, v, n, dt, x_ref):
-    """x += dt v; returns the largest displacement from ``x_ref`` (the last list build)."""
-    for i in prange(n):
-        x[i, 0] += dt * v[i, 0]
-        x[i, 1] += dt * v[i, 1]
-        x[i, 2] += dt * v[i, 2]
-    dmax = 0.0
-    for i in range(n):
-        dx = x[i, 0] - x_ref[i, 0]
-        dy = x[i, 1] - x_ref[i, 1]
-        dz = x[i, 2] - x_ref[i, 2]
-        dmax = max(dmax, dx * dx + dy * dy + dz * dz)
-    return sqrt(dmax)
+@njit(**JIT)
+def advance(
+    x,
+    v,
+    w,
+    radius,
+    mass,
+    inertia,
+    n,
+    start,
+    nbr,
+    hist,
+    bounds,
+    fbuf,
+    tbuf,
+    law,
+    p,
+    p_wall,
+    box,
+    whist,
+    dt,
+    rolling,
+    gravity,
+    x_ref,
+    max_displacement,
+    n_steps,
+    resume,
+    t,
+    shake_t0,
+    shake_amplitude,
+    shake_omega,
+):
+    """Up to ``n_steps`` velocity-Verlet steps in compiled code; returns (steps completed,
+    whether the neighbour list must be rebuilt).
+
+    On entry the velocities are at a whole step and the buffers hold the forces at the current
+    positions, or, with ``resume``, a step was interrupted after its drift (list rebuilt since)
+    and only its forces and closing half kick are missing; that step counts as completed here.
+    The closing half kick of each step is merged with the opening half kick of the next (one
+    pass, the same arithmetic as kick-drift-force-kick). The loop stops after a drift that moved
+    a particle more than ``max_displacement`` from its position at the last list build, so that
+    the caller rebuilds the list and resumes. The bottom wall oscillates as
+    ``shake_amplitude sin(shake_omega (t - shake_t0))`` when ``shake_amplitude > 0``
+    (``t`` = time at entry, s).
+    """
+    half = 0.5 * dt
+    d2_chunk = np.zeros(fbuf.shape[0])
+    lim2 = max_displacement * max_displacement
+    done = 0
+    pending = 0.0  # closing half kick still owed by the previous step
+    while done < n_steps or resume:
+        if not resume:
+            kick_drift(
+                x, v, w, fbuf, tbuf, mass, inertia, n, pending + half, dt, gravity, x_ref, d2_chunk
+            )
+            pending = 0.0
+            if d2_chunk.max() > lim2:
+                return done, True
+        resume = False
+        tn = t + (done + 1) * dt
+        z_bottom = 0.0
+        v_wall = 0.0
+        if shake_amplitude > 0.0:
+            ph = shake_omega * (tn - shake_t0)
+            z_bottom = shake_amplitude * np.sin(ph)
+            v_wall = shake_amplitude * shake_omega * np.cos(ph)
+        compute_forces(
+            x,
+            v,
+            w,
+            radius,
+            mass,
+            n,
+            start,
+            nbr,
+            hist,
+            bounds,
+            fbuf,
+            tbuf,
+            law,
+            p,
+            p_wall,
+            box,
+            z_bottom,
+            v_wall,
+            whist,
+            dt,
+            rolling,
+        )
+        pending = half
+        done += 1
+    kick_drift(x, v, w, fbuf, tbuf, mass, inertia, n, pending, 0.0, gravity, x_ref, d2_chunk)
+    return done, False
 
 
 @njit(**JIT)
