@@ -26,6 +26,19 @@ def test_slab_with_interface_resistance(layered, rk):
     assert s.flux_imbalance < 1e-8
 
 
+def test_galerkin_initial_guess_from_earlier_solutions():
+    """Across (k_s, k_g, R_K) the slab's exact solution lies in a three-dimensional space (the
+    temperatures on both sides of the interface plus the fixed boundary data), so after three
+    solves the Galerkin guess is the solution and CG has nothing left to do; the result is the
+    closed form as before."""
+    p = ConductionProblem(build_layered_mesh(1.0, 0.4, 0.15))
+    for ks, kg, rk in [(3.0, 0.2, 0.05), (1.0, 0.5, 1.0), (2.0, 2.0, 0.3)]:
+        p.solve(ks, kg, rk)
+    s = p.solve(5.0, 0.1, 20.0)
+    assert s.iterations <= 1
+    assert s.k_W_mK == pytest.approx(1.0 / (0.4 / 5.0 + 20.0 + 0.6 / 0.1), rel=1e-9)
+
+
 def test_dilute_sc_array_matches_rayleigh():
     """Non-touching SC array, f = 0.155, ratio 10: Rayleigh's formula (exact to < 0.1 % here).
     P1 FEM converges from above; the fine mesh is within 0.6 %."""

@@ -86,10 +86,31 @@ class ConductionProblem:
         self.bottom = np.concatenate([mesh.bottom, dup[mesh.bottom][dup[mesh.bottom] >= 0]])
         self.top = np.concatenate([mesh.top, dup[mesh.top][dup[mesh.top] >= 0]])
         self.assembly_time_s = time.perf_counter() - t0
-        self._x_prev: dict[str, np.ndarray] = {}
+        # earlier solutions per key: their span gives the Galerkin initial guess of the next solve
+        self._snapshots: dict[str, list[np.ndarray]] = {}
         # AMG hierarchy per key, reused as the preconditioner of later conditions (the matrix
         # changes only in its coefficients); rebuilt when CG needs far more iterations
         self._amg: dict[str, tuple] = {}
+
+    #: Earlier solutions kept per key for the initial guess (memory: this many vectors).
+    max_snapshots = 6
+
+    def _initial_guess(self, Aff: sp.csr_matrix, rhs: np.ndarray, key: str) -> np.ndarray:
+        """Galerkin projection of the new problem onto the span of this key's earlier
+        solutions: the x0 of that span with the smallest A-norm error (A changes only in its
+        coefficients between conditions, so a few solutions span the next one well). CG then
+        only removes what the span misses; without earlier solutions, 1/2 everywhere."""
+        snaps = [y for y in self._snapshots.get(key, []) if y.size == rhs.size]
+        if not snaps:
+            return np.full(rhs.size, 0.5)
+        Q, _ = np.linalg.qr(np.column_stack(snaps))
+        AQ = np.column_stack([Aff @ Q[:, k] for k in range(Q.shape[1])])
+        G = Q.T @ AQ
+        try:
+            c = np.linalg.solve(0.5 * (G + G.T), Q.T @ rhs)
+        except np.linalg.LinAlgError:  # dependent snapshots: fall back to the latest one
+            return snaps[-1].copy()
+        return Q @ c
 
     @staticmethod
     def _anchored_nodes(A: sp.csr_matrix, fixed: np.ndarray) -> np.ndarray:
@@ -171,9 +192,7 @@ class ConductionProblem:
         rhs = -(A[free][:, fixed] @ u[fixed])
         it = 0
         if free.any():
-            x0 = self._x_prev.get(key)
-            if x0 is None or x0.size != free.sum():
-                x0 = np.full(free.sum(), 0.5)
+            x0 = self._initial_guess(Aff, rhs, key)
             # reuse the hierarchy only for nearby coefficients (within a factor 2 in k_g/k_s
             # and in the interface conductance): far away it preconditions badly
             coeffs = np.log10([max(k_g / k_s, 1e-300), max((h or 0.0) / k_s, 1e-300)])
@@ -215,7 +234,8 @@ class ConductionProblem:
                 cached = (cached[0], cached[1], it, cached[3])
             self._amg[key] = cached
             u[free] = x
-            self._x_prev[key] = x
+            snaps = [y for y in self._snapshots.get(key, []) if y.size == x.size]
+            self._snapshots[key] = (snaps + [x])[max(0, len(snaps) + 1 - self.max_snapshots) :]
         r = A @ u
         q_top = float(r[top].sum())
         q_bottom = float(-r[bottom].sum())
