@@ -75,6 +75,42 @@ def test_rerun_resumes_from_case_files(study):
     assert main(["run", str(study / "bed.toml"), "--out", str(out)]) == 0
     assert {f: f.stat().st_mtime_ns for f in files} == before
     assert len(before) == 5
+    assert not list(out.glob("mesh_*.npz"))  # the mesh cache goes once its cases are written
+
+
+def test_killed_solves_resume_without_meshing_again(tmp_path, monkeypatch):
+    """A run killed between two conditions keeps the cases solved so far and its mesh; the
+    rerun solves only the rest, on the saved mesh."""
+    import particlebed.conduction.mesh as mesh_module
+    from particlebed.conduction.solver import ConductionProblem
+    from particlebed.study import load_study, run_study
+
+    cfg = tmp_path / "sc.toml"
+    cfg.write_text(CONFIG.replace('["dem", "sc"]', '["sc"]').replace('["27C"]', '["27C", "300C"]'))
+    study, dem = load_study(cfg)
+    solve = ConductionProblem.solve
+    calls = []
+
+    def dies_on_third(self, *a, **k):
+        calls.append(1)
+        if len(calls) == 3:  # vacuum, 27 C / 20 Torr, then killed
+            raise KeyboardInterrupt
+        return solve(self, *a, **k)
+
+    monkeypatch.setattr(ConductionProblem, "solve", dies_on_third)
+    with pytest.raises(KeyboardInterrupt):
+        run_study(study, dem, tmp_path / "out")
+    assert len(list((tmp_path / "out" / "cases").glob("*.json"))) == 1
+    assert len(list((tmp_path / "out").glob("mesh_*.npz"))) == 1
+    monkeypatch.setattr(ConductionProblem, "solve", solve)
+
+    def no_meshing(*a, **k):
+        raise AssertionError("meshed again")
+
+    monkeypatch.setattr(mesh_module, "build_mesh", no_meshing)
+    res = run_study(study, dem, tmp_path / "out")
+    assert len(res.rows) == 6  # 2 T x 2 P + 2 vacuum rows
+    assert not list((tmp_path / "out").glob("mesh_*.npz"))
 
 
 def test_bad_config(tmp_path, capsys):

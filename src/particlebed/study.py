@@ -112,8 +112,9 @@ def run_study(
     from tqdm import tqdm
 
     from particlebed.conduction.geometry import cube_from_packing, lattice_cube
-    from particlebed.conduction.mesh import RESOLUTIONS
+    from particlebed.conduction.mesh import RESOLUTIONS, build_mesh
     from particlebed.conduction.study import cube_conductivity
+    from particlebed.io.mesh_cache import load_mesh, save_mesh
     from particlebed.io.packing import read_csv
     from particlebed.packing import make_packing
     from particlebed.physics.gas import gas_interface
@@ -168,24 +169,34 @@ def run_study(
             def bar(it, label=label):
                 return tqdm(it, desc=label, disable=show is False, file=sys.stderr)
 
+            mesh_path = out / f"mesh_{structure}_{d * 1e6:.4g}um_s{seed}.npz"
+            mesh_key = json.dumps([structure, d, seed, study.edge_D, study.sc_cells, asdict(res)])
+            mesh = load_mesh(mesh_path, mesh_key)
+            if mesh is None:
+                mesh = build_mesh(geom, res)
+                save_mesh(mesh, mesh_path, mesh_key)
+
+            def write_case(c, structure=structure, seed=seed, n_elements=mesh.n_elements):
+                write_json(
+                    cases / _case_name(structure, d, c.temperature_K, c.pressure_Pa, seed),
+                    {**asdict(c), "n_elements": n_elements},
+                )
+
             result, _ = cube_conductivity(
                 geom,
                 mat,
                 study.gas,
                 tuple(sorted({T for T, _ in todo})),
                 tuple(sorted({P for _, P in todo})),
-                res,
+                mesh=mesh,
                 vacuum=study.vacuum,
                 progress=bar,
+                on_case=write_case,
             )
             timings[f"conduction_{structure}"] = time.perf_counter() - t0
             info = {k: v for k, v in result.to_dict().items() if k != "cases"}
             write_json(info_path, info)
-            for c in result.cases:
-                write_json(
-                    cases / _case_name(structure, d, c.temperature_K, c.pressure_Pa, seed),
-                    {**asdict(c), "n_elements": result.n_elements},
-                )
+            mesh_path.unlink()  # every case of this structure is on disk now
         solved = {
             (T, P): json.loads((cases / _case_name(structure, d, T, P, seed)).read_text())
             for T, P in conds

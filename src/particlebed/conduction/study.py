@@ -78,8 +78,12 @@ def cube_conductivity(
     vacuum: str = "off",
     mesh: CubeMesh | None = None,
     progress=None,
+    on_case=None,
 ) -> tuple[ConductivityResult, ConductionProblem]:
     """Mesh once, then solve every (T, P) and the vacuum case per T.
+
+    ``on_case(case)`` is called with each :class:`ConductivityCase` as soon as it is solved
+    (a resumable study writes it to disk there).
 
     ``vacuum`` is ``"off"`` (k_s from the solid alone, the default) or ``"0.01torr"`` (the
     paper's near-vacuum solve with gas and Kapitza jumps). The 0.01 Torr solve keeps the gas at
@@ -117,6 +121,8 @@ def cube_conductivity(
         gi = gas_interface(gas, tm, P, material.molar_mass_kg_mol)
         sol = problem.solve(ks, gi.state.conductivity_W_mK, gi.kapitza_resistance_m2K_W, key="gas")
         cases.append(_case(T, P, sol, vac))
+        if on_case is not None:
+            on_case(cases[-1])
     return _result(geometry, m, problem, cases, t0, t1), problem
 
 
