@@ -1,5 +1,6 @@
 """DEM contact law and integrator against closed forms and an independent ODE solution."""
 
+from dataclasses import replace
 from math import log, pi, sqrt
 
 import numpy as np
@@ -16,8 +17,6 @@ R = D / 2
 
 def make(restitution=0.7, friction=0.3, cohesion_a=0.0, softening=1000.0, g=0.0, n=2, **kw):
     mat = silica()
-    from dataclasses import replace
-
     mat = replace(mat, restitution=restitution, friction=friction)
     cfg = PackingConfig(
         diameter_m=D,
@@ -28,7 +27,7 @@ def make(restitution=0.7, friction=0.3, cohesion_a=0.0, softening=1000.0, g=0.0,
         gravity_m_s2=g,
         **kw,
     )
-    return PourSimulation(cfg, mat)
+    return PourSimulation(cfg, mat, sort_particles=False)  # the tests follow particle k
 
 
 def e_star(sim):
@@ -157,3 +156,41 @@ def test_restitution_beta():
     """beta = ln e / sqrt(ln^2 e + pi^2) (physics.md section 2)."""
     sim = make(restitution=0.7)
     assert sim.p[2] == pytest.approx(log(0.7) / sqrt(log(0.7) ** 2 + pi**2))
+
+
+def test_carry_history_follows_a_reordering():
+    """Old pairs (0,1), (0,2), (1,2); particles reversed (new k = old 2 - k): every pair flips
+    its order, so its shear comes back with the opposite sign."""
+    from particlebed.dem.neighbors import carry_history
+
+    old_start, old_nbr = np.array([0, 2, 3, 3]), np.array([1, 2, 2])
+    old_hist = np.array([[1.0, 2, 3], [4, 5, 6], [7, 8, 9]])
+    new_start, new_nbr = np.array([0, 2, 3, 3]), np.array([1, 2, 2])
+    h = carry_history(old_start, old_nbr, old_hist, new_start, new_nbr, 3, np.array([2, 1, 0]))
+    np.testing.assert_array_equal(h, -old_hist[[2, 1, 0]])
+
+
+def test_sorting_the_particles_does_not_change_the_motion(tmp_path):
+    """A colliding cloud in random insertion order, reordered by cell at one list build, then
+    continued: the same trajectories (by particle id) as without reordering, to round-off;
+    forces, torques, shear histories and wall histories travel with their particles."""
+    cfg = PackingConfig(
+        diameter_m=D, n_particles=150, box_D=(5, 5, 12), insertion="cloud", max_time_s=0.04
+    )
+    first = PourSimulation(cfg, sort_particles=False)
+    first.run(progress=False)
+    first.save_restart(tmp_path / "state.npz")
+    go_on = replace(cfg, max_time_s=None)
+    sim, twin = (PourSimulation(go_on, sort_particles=s) for s in (False, True))
+    assert sim.load_restart(tmp_path / "state.npz") and twin.load_restart(tmp_path / "state.npz")
+    sim._rebuild()
+    twin._rebuild()
+    assert np.count_nonzero(twin.ids[: twin.n] != np.arange(twin.n)) > 100
+    assert np.count_nonzero(np.any(sim.hist != 0, axis=1)) > 50  # contacts with history
+    x0 = sim.x[: sim.n].copy()
+    sim.advance(2000)
+    twin.advance(2000)
+    assert np.abs(sim.x[: sim.n] - x0).max() > 1e-4 * D  # it moved
+    back = np.argsort(twin.ids[: twin.n])
+    np.testing.assert_allclose(twin.x[back], sim.x[: sim.n], rtol=0, atol=1e-9 * D)
+    np.testing.assert_allclose(twin.w[back], sim.w[: sim.n], rtol=1e-6, atol=1e-6)

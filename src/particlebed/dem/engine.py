@@ -12,7 +12,7 @@ import numpy as np
 from particlebed.dem import contact_hertz_sjkr, kernels
 from particlebed.dem.config import PackingConfig
 from particlebed.dem.insertion import draw_diameters, place_without_overlap
-from particlebed.dem.neighbors import build_half_list, carry_history, chunk_bounds
+from particlebed.dem.neighbors import build_half_list, carry_history, cell_order, chunk_bounds
 from particlebed.dem.scaling import cohesion_energy_density, rayleigh_time
 from particlebed.errors import ParameterError
 from particlebed.physics.solid import SolidMaterial, silica
@@ -65,7 +65,11 @@ class PourSimulation:
     """A DEM pour of ``config`` with ``material`` (defaults: the paper's silica).
 
     Use :meth:`run`; or call :func:`pour`. State lives in numpy arrays sized for all particles;
-    the first ``n`` are in the box.
+    the first ``n`` are in the box. With ``sort_particles`` (default) the particles are
+    reordered by cell at every neighbour-list build, so that neighbours in space are neighbours
+    in memory (1.4x on a settled 4500-sphere bed, BENCHMARKS.md); ``ids`` holds the insertion
+    index of each slot and :meth:`run` returns the packing in insertion order. Pass False to
+    keep slot k = the k-th particle placed (tests that follow given particles).
     """
 
     def __init__(
@@ -74,6 +78,7 @@ class PourSimulation:
         material: SolidMaterial | None = None,
         contact_law=contact_hertz_sjkr,
         dt_s: float | None = None,
+        sort_particles: bool = True,
     ) -> None:
         self.config = c = config
         self.material = m = material if material is not None else silica()
@@ -102,6 +107,8 @@ class PourSimulation:
         args = (self.e_dem, m.poisson_ratio, m.restitution, m.friction)
         self.p = contact_law.parameters(*args, self.kc)
         self.p_wall = contact_law.parameters(*args, self.kc if c.wall_cohesion else 0.0)
+        self.sort_particles = sort_particles
+        self.ids = np.arange(n_total)
         self.x = np.zeros((n_total, 3))
         self.v = np.zeros((n_total, 3))
         self.w = np.zeros((n_total, 3))
@@ -143,17 +150,31 @@ class PourSimulation:
 
     def _rebuild(self) -> None:
         t0 = time.perf_counter()
+        n = self.n
         lo = np.array([0.0, 0.0, min(self.z_bottom, 0.0) - self.config.diameter_m])
-        hi = np.array([self.box[0], self.box[1], max(self.box[2], self.x[: self.n, 2].max())])
+        hi = np.array([self.box[0], self.box[1], max(self.box[2], self.x[:n, 2].max())])
         hi[2] += self.config.diameter_m
-        start, nbr = build_half_list(self.x, self.radius, self.n, self.skin, lo, hi)
         n_old = self.start.size - 1
-        self.hist = carry_history(self.start, self.nbr, self.hist, start, nbr, n_old)
+        if self.sort_particles:
+            cell = 2.0 * float(self.radius[:n].max()) + self.skin
+            old_of_new = cell_order(self.x, n, lo, hi, cell)
+            for name in self._PER_PARTICLE:
+                a = getattr(self, name)
+                a[:n] = a[old_of_new]
+            self.fbuf[:, :n] = self.fbuf[:, old_of_new]
+            self.tbuf[:, :n] = self.tbuf[:, old_of_new]
+        else:
+            old_of_new = np.arange(n)
+        start, nbr = build_half_list(self.x, self.radius, n, self.skin, lo, hi)
+        self.hist = carry_history(self.start, self.nbr, self.hist, start, nbr, n_old, old_of_new)
         self.start, self.nbr = start, nbr
         self.bounds = chunk_bounds(start, self.n_threads)
-        self.x_ref[: self.n] = self.x[: self.n]
+        self.x_ref[:n] = self.x[:n]
         self.rebuilds += 1
         self.timings["lists"] += time.perf_counter() - t0
+
+    #: Arrays with one row per particle slot, reordered together.
+    _PER_PARTICLE = ("ids", "x", "v", "w", "whist", "radius", "diameters", "mass", "inertia")
 
     def _batch_size(self) -> int:
         """Particles per stream batch: inflow fraction x extruded volume / particle volume."""
@@ -316,6 +337,7 @@ class PourSimulation:
 
     # ------------------------------------------------------------------ restart
     _ARRAYS = (
+        "ids",
         "x",
         "v",
         "w",
@@ -390,7 +412,8 @@ class PourSimulation:
                     "a restart file of the same configuration (delete it to start anew)",
                 )
             for k in self._ARRAYS:
-                setattr(self, k, np.array(z[k]))
+                if k in z:  # restart files before particle sorting have no "ids"
+                    setattr(self, k, np.array(z[k]))
         for k in self._SCALARS:
             setattr(self, k, meta[k])
         self.rng.bit_generator.state = meta["rng"]
@@ -491,16 +514,16 @@ class PourSimulation:
         bar.close()
         wall = time.perf_counter() - wall0
         ke, vmax = self.energy_ratio()
+        order = np.argsort(self.ids[: self.n])  # insertion order
+        x, radius = self.x[order], self.radius[order]
         inside = (
-            (self.x[: self.n, 2] > -d)
-            & (self.x[: self.n, 0] > -d)
-            & (self.x[: self.n, 0] < self.box[0] + d)
-            & (self.x[: self.n, 1] > -d)
-            & (self.x[: self.n, 1] < self.box[1] + d)
+            (x[:, 2] > -d)
+            & (x[:, 0] > -d)
+            & (x[:, 0] < self.box[0] + d)
+            & (x[:, 1] > -d)
+            & (x[:, 1] < self.box[1] + d)
         )
-        packing = Packing(
-            self.x[: self.n][inside].copy(), self.radius[: self.n][inside].copy(), tuple(self.box)
-        )
+        packing = Packing(x[inside], radius[inside], tuple(self.box))
         return PourResult(
             packing=packing,
             settled=bool(settled),

@@ -82,19 +82,46 @@ def build_half_list(x, radius, n, skin, lo, hi):
 
 
 @njit(**JIT)
-def carry_history(old_start, old_nbr, old_hist, new_start, new_nbr, n_old):
-    """Shear history of the new list, copied from the old list where a pair was present."""
+def cell_order(x, n, lo, hi, cell):
+    """Order of the first ``n`` particles by the cell of edge ``cell`` they lie in, z slowest
+    and x fastest (stable): neighbours in space become neighbours in memory."""
+    nc = np.empty(3, np.int64)
+    for d in range(3):
+        nc[d] = max(1, int((hi[d] - lo[d]) / cell))
+    key = np.empty(n, np.int64)
+    for i in range(n):
+        c = np.empty(3, np.int64)
+        for d in range(3):
+            k = int((x[i, d] - lo[d]) / (hi[d] - lo[d]) * nc[d])
+            c[d] = min(max(k, 0), nc[d] - 1)
+        key[i] = (c[2] * nc[1] + c[1]) * nc[0] + c[0]
+    return np.argsort(key, kind="mergesort")
+
+
+@njit(**JIT)
+def carry_history(old_start, old_nbr, old_hist, new_start, new_nbr, n_old, old_of_new):
+    """Shear history of the new list, copied from the old list where a pair was present.
+
+    ``old_of_new[k]`` is the old index of the particle now at k (particles were reordered);
+    indices >= ``n_old`` are new particles without history. A pair whose order flipped gets
+    the opposite shear (it is stored as the displacement of the lower index).
+    """
     n = new_start.size - 1
     hist = np.zeros((new_nbr.size, 3))
-    for i in range(min(n, n_old)):
-        a, b = old_start[i], old_start[i + 1]
+    for i in range(n):
+        oi = old_of_new[i]
+        if oi >= n_old:
+            continue
         for s in range(new_start[i], new_start[i + 1]):
-            j = new_nbr[s]
-            for t in range(a, b):  # rows are short (about 7 entries)
-                if old_nbr[t] == j:
-                    hist[s, 0] = old_hist[t, 0]
-                    hist[s, 1] = old_hist[t, 1]
-                    hist[s, 2] = old_hist[t, 2]
+            oj = old_of_new[new_nbr[s]]
+            if oj >= n_old:
+                continue
+            a, b, sign = (oi, oj, 1.0) if oi < oj else (oj, oi, -1.0)
+            for t in range(old_start[a], old_start[a + 1]):  # rows are short (about 7 entries)
+                if old_nbr[t] == b:
+                    hist[s, 0] = sign * old_hist[t, 0]
+                    hist[s, 1] = sign * old_hist[t, 1]
+                    hist[s, 2] = sign * old_hist[t, 2]
                     break
     return hist
 
