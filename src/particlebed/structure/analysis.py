@@ -79,13 +79,14 @@ def density_profile(
 
 def free_surface_height(packing: Packing, bin_m: float | None = None) -> float:
     """Height of the free surface, m: the top of the region where the z-density profile stays
-    above half of its median value in the lower half of the bed."""
+    above half of its median value between 2 D and the median particle height (a reference
+    that a few particles thrown far above the bed do not move)."""
     d = packing.mean_diameter_m
     bin_m = bin_m or 0.25 * d
     box = np.array(packing.box_m)
     top = packing.positions_m[:, 2].max() + packing.radii_m.max()
     z, phi = density_profile(packing, 2, bin_m, np.zeros(3), np.array([box[0], box[1], top]))
-    lower = phi[(z > 2 * d) & (z < 0.5 * top)]
+    lower = phi[(z > 2 * d) & (z < np.median(packing.positions_m[:, 2]))]
     ref = np.median(lower) if lower.size else phi.max()
     above = np.nonzero(phi >= 0.5 * ref)[0]
     return float(z[above[-1]] + 0.5 * bin_m) if above.size else float(top)
