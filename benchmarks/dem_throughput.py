@@ -21,6 +21,9 @@ def main() -> None:
     ap.add_argument("packing", nargs="?", default="runs/p330/packing.csv")
     ap.add_argument("--steps", type=int, default=20000)
     ap.add_argument("--softening", type=float, default=1000.0)
+    ap.add_argument(
+        "--repeat", type=int, default=1, help="timed blocks of --steps (the VM's noise is 10-20 %%)"
+    )
     args = ap.parse_args()
     pk = read_csv(args.packing)
     d = pk.mean_diameter_m
@@ -33,15 +36,18 @@ def main() -> None:
     sim = PourSimulation(cfg)
     sim.place(pk.positions_m)
     sim.advance(200)  # JIT warm-up
-    t0 = time.perf_counter()
-    sim.advance(args.steps)
-    wall = time.perf_counter() - t0
-    rate = args.steps * pk.n_particles / wall
+    rates = []
+    for _ in range(args.repeat):
+        t0 = time.perf_counter()
+        sim.advance(args.steps)
+        rates.append(args.steps * pk.n_particles / (time.perf_counter() - t0))
+    rate = float(np.median(rates))
+    print("blocks:", " ".join(f"{r:.3g}" for r in rates))
     ke, vmax = sim.energy_ratio()
     print(
-        f"N = {pk.n_particles}, {args.steps} steps, dt = {sim.dt:.3g} s: {wall:.1f} s, "
-        f"{rate:.3g} particle-steps/s (threads {sim.n_threads}, list rebuilds {sim.rebuilds},"
-        f" KE ratio {ke:.2e})"
+        f"N = {pk.n_particles}, {args.repeat} x {args.steps} steps, dt = {sim.dt:.3g} s: "
+        f"median {rate:.3g} particle-steps/s, best {max(rates):.3g}, worst {min(rates):.3g} "
+        f"(threads {sim.n_threads}, list rebuilds {sim.rebuilds}, KE ratio {ke:.2e})"
     )
     contacts = 2 * np.count_nonzero(np.any(sim.hist != 0, axis=1)) / pk.n_particles
     print(f"contacts per particle ~ {contacts:.2f}")
