@@ -4,7 +4,9 @@
 # in.speed on 1 and 2 ranks, and our engine on the same bed and the same 2 cores.
 # Run on an otherwise idle machine from the repository root with the venv active:
 #     bash benchmarks/liggghts_side_by_side.sh runs/side
-# Results: OUT/*.time, OUT/*.out; the numbers go into BENCHMARKS.md.
+# With WITH23=1 it also pours the 23 um box in both codes with N = 4000 (below the ~4300 at which
+# the box is full: LIGGGHTS keeps inserting into a full box) and analyses both beds.
+# Results: OUT/*.time, OUT/*.out, OUT/*_structure.json; the numbers go into BENCHMARKS.md.
 set -euo pipefail
 OUT=${1:-runs/side}
 REF=${REF:-../shared/reference/liggghts}
@@ -26,5 +28,13 @@ for T in 1 2; do
   NUMBA_NUM_THREADS=$T python benchmarks/dem_throughput.py "$OUT/ours330/packing.csv" \
       --steps 20000 > "$OUT/ours_throughput_t$T.out"
 done
+if [ "${WITH23:-0}" = 1 ]; then
+  ( cd "$OUT/deck" && { time $MPI -np 2 liggghts -in in.pour -var D 23e-6 -var E 72e6 \
+      -var N 4000 -var maxchunks 12 -var tag d23n4000 > ../pour23.out 2>&1 ; } 2> ../pour23.time )
+  particlebed analyze "$OUT/deck/post/d23n4000_final.dump" --json > "$OUT/liggghts23_structure.json"
+  { time particlebed pack --diameter 23e-6 --particles 4000 --speed-tolerance 1e-3 \
+      --out "$OUT/ours23" --json \
+      --no-progress > "$OUT/ours23.json" ; } 2> "$OUT/ours23.time"
+fi
 grep -h "Loop time" "$OUT"/speed_np*.out || true
 cat "$OUT"/ours_throughput_t*.out
