@@ -39,6 +39,19 @@ def test_galerkin_initial_guess_from_earlier_solutions():
     assert s.k_W_mK == pytest.approx(1.0 / (0.4 / 5.0 + 20.0 + 0.6 / 0.1), rel=1e-9)
 
 
+@pytest.mark.parametrize("kind", ["sc", "bcc"])
+def test_one_lattice_cell_conducts_as_the_whole_array(kind):
+    """The cube faces of a lattice cube lie on mirror planes of the lattice, so with adiabatic
+    sides n^3 cells carry n^2 / n times the flow of one: k of 1 and 2 cells agree up to the
+    discretisation (with gas and interface resistance, spheres not touching)."""
+    ks = []
+    for cells in (1, 2):
+        geom = lattice_cube(kind, 1.0, None, cells, gap_D=0.2)
+        m = build_mesh(geom, MeshResolution(far_size_D=0.16))
+        ks.append(ConductionProblem(m).solve(10.0, 1.0, 0.05).k_W_mK)
+    assert ks[1] == pytest.approx(ks[0], rel=0.01)
+
+
 def test_dilute_sc_array_matches_rayleigh():
     """Non-touching SC array, f = 0.155, ratio 10: Rayleigh's formula (exact to < 0.1 % here).
     P1 FEM converges from above; the fine mesh is within 0.6 %."""

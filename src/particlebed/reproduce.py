@@ -60,7 +60,7 @@ def task_configs(task: ReproduceTask):
     study_setup = {}
     if task.quick:
         dem_setup.update(n_particles=1000, box_D=(8.0, 8.0, 12.0), max_settle_chunks=10)
-        study_setup = {"edge_D": 3.0, "sc_cells": 2, "resolution": "quick"}
+        study_setup = {"edge_D": 3.0, "resolution": "quick"}
     dem = PackingConfig(diameter_m=d, diameter_std_m=std, **dem_setup)
     study = StudyConfig(
         diameter_m=d,
@@ -71,6 +71,16 @@ def task_configs(task: ReproduceTask):
         **study_setup,
     )
     return study, dem
+
+
+def pour_task(task: ReproduceTask) -> None:
+    """The DEM pour of a task (nothing if it is done already)."""
+    from particlebed.physics.solid import load_material
+    from particlebed.study import ensure_packing
+
+    study, dem = task_configs(task)
+    if "dem" in study.structures:
+        ensure_packing(dem, Path(task.out_dir) / task.label, load_material(study.solid))
 
 
 def run_task(task: ReproduceTask):
@@ -130,6 +140,10 @@ def reproduce(
     elif workers > 1:
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
+        # pours first, one at a time: each uses every core of this machine (numba threads) and
+        # two at once slow each other down tenfold; the conduction stages then share the pool
+        for t in tasks:
+            pour_task(t)
         with ProcessPoolExecutor(int(workers)) as pool:
             for fut in as_completed([pool.submit(run_task, t) for t in tasks]):
                 results.append(fut.result())
@@ -148,9 +162,9 @@ def reproduce(
     rows.sort(key=lambda r: (r["structure"], r["diameter_m"], r["temperature_K"], r["pressure_Pa"]))
     timings["total"] = time.perf_counter() - t0
     notes = [
-        "quick: 1000-particle 8 x 8 x 12 D beds, 3 D cubes, 2-cell SC, quick meshes"
+        "quick: 1000-particle 8 x 8 x 12 D beds, 3 D cubes, one SC cell, quick meshes"
         if quick
-        else "full: paper boxes (4500 particles), 4 D cubes, 4-cell SC",
+        else "full: paper boxes (4500 particles), 4 D cubes, one SC cell, default meshes",
         "k_s from the solid-only solve (see docs/conduction.md on the 0.01 Torr variant); the "
         "vacuum rows (0.01 Torr) are k_s + k_r",
         "measured packing densities are the paper's Table 2; no measured k is shipped",

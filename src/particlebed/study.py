@@ -53,7 +53,9 @@ class StudyConfig:
     pressures_Pa: tuple = param((101325.0,), "Pa", 1e-4, 1e7, parse=_list_of(parse_pressure))
     structures: tuple = param(("dem", "sc"), parse=_list_of(_text))
     edge_D: float = param(4.0, "D", 1.0, 10.0)
-    sc_cells: int = param(4, "", 1, 8, parse=lambda v, p: int(float(v)))
+    # one cell: the cube faces are mirror planes of the lattice, so n^3 cells give the same k
+    # (tests/test_conduction.py::test_one_lattice_cell_conducts_as_the_whole_array)
+    sc_cells: int = param(1, "", 1, 8, parse=lambda v, p: int(float(v)))
     resolution: str = param("default", parse=_text)
     vacuum: str = param("off", parse=_text)
     vacuum_row: bool = param(False, parse=_flag)  # add rows at 0.01 Torr: k_eff = k_s + k_r
@@ -116,7 +118,6 @@ def run_study(
     from particlebed.conduction.study import cube_conductivity
     from particlebed.io.mesh_cache import load_mesh, save_mesh
     from particlebed.io.packing import read_csv
-    from particlebed.packing import make_packing
     from particlebed.physics.gas import gas_interface
     from particlebed.physics.solid import load_material
 
@@ -143,10 +144,8 @@ def run_study(
         ]
         info_path = out / f"structure_{structure}_s{seed}.json"
         if structure == "dem":
-            pack_dir = out / f"packing_{d * 1e6:.4g}um_s{seed}"
             t0 = time.perf_counter()
-            if not (pack_dir / "summary.json").is_file():  # summary.json marks a finished pour
-                make_packing(dem_config, pack_dir, mat, progress=packing_progress)
+            pack_dir = ensure_packing(dem_config, out, mat, progress=packing_progress)
             packing = read_csv(pack_dir / "packing.csv")
             summ = json.loads((pack_dir / "summary.json").read_text())
             timings["dem"] = timings.get("dem", 0.0) + time.perf_counter() - t0
@@ -209,6 +208,18 @@ def run_study(
                 vac = {**c, "k_sg_W_mK": c["k_s_W_mK"], "k_g_W_mK": 0.0}
                 rows.append(_row(study, mat, eps, structure, density, cn, seed, T, VACUUM_PA, vac))
     return StudyResult(rows, structures, timings)
+
+
+def ensure_packing(dem_config, out_dir: str | Path, material=None, progress=None) -> Path:
+    """The folder of ``dem_config``'s pour inside a study folder, pouring it first unless a
+    finished pour is there (``summary.json`` marks one; a killed pour resumes)."""
+    from particlebed.packing import make_packing
+
+    d = dem_config.diameter_m
+    pack_dir = Path(out_dir) / f"packing_{d * 1e6:.4g}um_s{dem_config.seed}"
+    if not (pack_dir / "summary.json").is_file():
+        make_packing(dem_config, pack_dir, material, progress=progress)
+    return pack_dir
 
 
 def _row(study, mat, eps, structure, density, cn, seed, T, P, case) -> dict:
