@@ -138,13 +138,17 @@ def reproduce(
             bar.update()
         client.close()
     elif workers > 1:
+        import multiprocessing
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
         # pours first, one at a time: each uses every core of this machine (numba threads) and
         # two at once slow each other down tenfold; the conduction stages then share the pool
         for t in tasks:
             pour_task(t)
-        with ProcessPoolExecutor(int(workers)) as pool:
+        # spawn, not fork: children forked after the pours (numba's OpenMP threads running in
+        # this process) sat on a futex and never started their work
+        spawn = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(int(workers), mp_context=spawn) as pool:
             for fut in as_completed([pool.submit(run_task, t) for t in tasks]):
                 results.append(fut.result())
                 bar.update()
