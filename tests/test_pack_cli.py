@@ -104,6 +104,7 @@ def test_restart_resumes_identically(tmp_path):
         (["pack", "-D", "-1"], "diameter"),
         (["pack", "-D", "330e-6", "--softening", "0"], "softening"),
         (["pack", "-D", "330e-6", "--box", "1", "15", "20"], "box"),
+        (["pack", "-D", "330e-6", "--dt-fraction", "0.3"], "dt_fraction"),
         (["analyze", "no_such_file.csv"], "packing"),
     ],
 )

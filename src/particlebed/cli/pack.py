@@ -34,6 +34,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--shake-cycles", help="vertical shaking cycles after settling (default 0)")
     p.add_argument("--speed-tolerance", help="also settled when the largest speed is below, m/s")
     p.add_argument("--max-settle-chunks", help="cap on settling checks (default 40)")
+    p.add_argument(
+        "--dt-fraction",
+        help="time step as a fraction of the Rayleigh time (default 0.1, at most 0.2)",
+    )
     p.add_argument("--solid", help="material name or TOML file (default silica)")
     p.add_argument("--engine", choices=("numba", "liggghts"), default="numba")
     p.add_argument("--out", help="output folder (default pack_<D>um)")
@@ -72,6 +76,7 @@ def packing_config(args: argparse.Namespace):
             "shake_cycles": args.shake_cycles,
             "speed_tolerance_m_s": args.speed_tolerance,
             "max_settle_chunks": args.max_settle_chunks,
+            "dt_fraction": args.dt_fraction,
         },
         "dem",
     )
