@@ -172,8 +172,10 @@ def run_study(
             mesh_key = json.dumps([structure, d, seed, study.edge_D, study.sc_cells, asdict(res)])
             mesh = load_mesh(mesh_path, mesh_key)
             if mesh is None:
+                t_mesh = time.perf_counter()
                 mesh = build_mesh(geom, res)
                 save_mesh(mesh, mesh_path, mesh_key)
+                timings[f"mesh_{structure}"] = time.perf_counter() - t_mesh
 
             def write_case(c, structure=structure, seed=seed, n_elements=mesh.n_elements):
                 write_json(
@@ -192,7 +194,8 @@ def run_study(
                 progress=bar,
                 on_case=write_case,
             )
-            timings[f"conduction_{structure}"] = time.perf_counter() - t0
+            timings[f"conduction_{structure}"] = time.perf_counter() - t0  # mesh + solves
+            timings[f"solves_{structure}"] = result.timings_s["solves"]
             info = {k: v for k, v in result.to_dict().items() if k != "cases"}
             write_json(info_path, info)
             mesh_path.unlink()  # every case of this structure is on disk now
