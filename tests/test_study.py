@@ -100,7 +100,8 @@ def test_killed_solves_resume_without_meshing_again(tmp_path, monkeypatch):
     monkeypatch.setattr(ConductionProblem, "solve", dies_on_third)
     with pytest.raises(KeyboardInterrupt):
         run_study(study, dem, tmp_path / "out")
-    assert len(list((tmp_path / "out" / "cases").glob("*.json"))) == 1
+    (first,) = (tmp_path / "out" / "cases").glob("*.json")
+    written = first.stat().st_mtime_ns
     assert len(list((tmp_path / "out").glob("mesh_*.npz"))) == 1
     monkeypatch.setattr(ConductionProblem, "solve", solve)
 
@@ -110,6 +111,7 @@ def test_killed_solves_resume_without_meshing_again(tmp_path, monkeypatch):
     monkeypatch.setattr(mesh_module, "build_mesh", no_meshing)
     res = run_study(study, dem, tmp_path / "out")
     assert len(res.rows) == 6  # 2 T x 2 P + 2 vacuum rows
+    assert first.stat().st_mtime_ns == written  # the solved condition is not solved again
     assert not list((tmp_path / "out").glob("mesh_*.npz"))
 
 

@@ -79,11 +79,14 @@ def cube_conductivity(
     mesh: CubeMesh | None = None,
     progress=None,
     on_case=None,
+    conditions: list[tuple[float, float]] | None = None,
 ) -> tuple[ConductivityResult, ConductionProblem]:
     """Mesh once, then solve every (T, P) and the vacuum case per T.
 
-    ``on_case(case)`` is called with each :class:`ConductivityCase` as soon as it is solved
-    (a resumable study writes it to disk there).
+    ``conditions`` (K, Pa pairs), when given, replaces the grid of ``temperatures_K`` x
+    ``pressures_Pa`` (a resumed study solves only what is missing). ``on_case(case)`` is called
+    with each :class:`ConductivityCase` as soon as it is solved (a resumable study writes it to
+    disk there).
 
     ``vacuum`` is ``"off"`` (k_s from the solid alone, the default) or ``"0.01torr"`` (the
     paper's near-vacuum solve with gas and Kapitza jumps). The 0.01 Torr solve keeps the gas at
@@ -96,7 +99,11 @@ def cube_conductivity(
     problem = ConductionProblem(m)
     t1 = time.perf_counter()
     cases = []
-    conds = [(T, P) for T in temperatures_K for P in pressures_Pa]
+    conds = (
+        list(conditions)
+        if conditions is not None
+        else [(T, P) for T in temperatures_K for P in pressures_Pa]
+    )
     todo = conds if progress is None else progress(conds)
     unit_solid = None  # solid-only problem: linear in k_s, so one solve serves every T
     for T, P in todo:
