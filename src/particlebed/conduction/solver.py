@@ -95,12 +95,17 @@ class ConductionProblem:
     #: Earlier solutions kept per key for the initial guess (memory: this many vectors).
     max_snapshots = 6
 
+    def _snapshots_of(self, key: str, size: int) -> list[np.ndarray]:
+        """This key's earlier solutions of the same size (another set of free nodes starts
+        afresh)."""
+        return [y for y in self._snapshots.get(key, []) if y.size == size]
+
     def _initial_guess(self, Aff: sp.csr_matrix, rhs: np.ndarray, key: str) -> np.ndarray:
         """Galerkin projection of the new problem onto the span of this key's earlier
         solutions: the x0 of that span with the smallest A-norm error (A changes only in its
         coefficients between conditions, so a few solutions span the next one well). CG then
         only removes what the span misses; without earlier solutions, 1/2 everywhere."""
-        snaps = [y for y in self._snapshots.get(key, []) if y.size == rhs.size]
+        snaps = self._snapshots_of(key, rhs.size)
         if not snaps:
             return np.full(rhs.size, 0.5)
         Q, _ = np.linalg.qr(np.column_stack(snaps))
@@ -234,7 +239,7 @@ class ConductionProblem:
                 cached = (cached[0], cached[1], it, cached[3])
             self._amg[key] = cached
             u[free] = x
-            snaps = [y for y in self._snapshots.get(key, []) if y.size == x.size]
+            snaps = self._snapshots_of(key, x.size)
             self._snapshots[key] = (snaps + [x])[max(0, len(snaps) + 1 - self.max_snapshots) :]
         r = A @ u
         q_top = float(r[top].sum())
