@@ -299,8 +299,7 @@ class PourSimulation:
             self.t += done * self.dt
             n_steps -= done
             if amp > 0.0:
-                self.z_bottom = amp * np.sin(omega * (self.t - shake_t0))
-                self.v_wall = amp * omega * np.cos(omega * (self.t - shake_t0))
+                self.z_bottom, self.v_wall = kernels.wall_motion(self.t, shake_t0, amp, omega)
             resume = rebuild
             if rebuild:
                 self._rebuild()

@@ -253,6 +253,16 @@ def kick_drift(x, v, w, fbuf, tbuf, mass, inertia, n, kick_dt, drift_dt, gravity
 
 
 @njit(**JIT)
+def wall_motion(t, t0, amplitude, omega):
+    """Height and vertical velocity of the shaken box at time t (m, m/s): amplitude
+    sin(omega (t - t0)); at rest when amplitude is 0."""
+    if amplitude <= 0.0:
+        return 0.0, 0.0
+    ph = omega * (t - t0)
+    return amplitude * np.sin(ph), amplitude * omega * np.cos(ph)
+
+
+@njit(**JIT)
 def advance(
     x,
     v,
@@ -311,13 +321,7 @@ def advance(
             if d2_chunk.max() > lim2:
                 return done, True
         resume = False
-        tn = t + (done + 1) * dt
-        z_bottom = 0.0
-        v_wall = 0.0
-        if shake_amplitude > 0.0:
-            ph = shake_omega * (tn - shake_t0)
-            z_bottom = shake_amplitude * np.sin(ph)
-            v_wall = shake_amplitude * shake_omega * np.cos(ph)
+        z_bottom, v_wall = wall_motion(t + (done + 1) * dt, shake_t0, shake_amplitude, shake_omega)
         compute_forces(
             x,
             v,
