@@ -1,5 +1,5 @@
 """Steady conduction through the cube: P1 finite elements (scikit-fem), Kapitza interfaces,
-AMG-preconditioned CG (pyamg).
+classical-AMG-preconditioned CG (pyamg).
 
 Nondimensional form (lengths in D): the system matrix is
 
@@ -88,12 +88,64 @@ class ConductionProblem:
         self.assembly_time_s = time.perf_counter() - t0
         # earlier solutions per key: their span gives the Galerkin initial guess of the next solve
         self._snapshots: dict[str, list[np.ndarray]] = {}
-        # AMG hierarchy per key, reused as the preconditioner of later conditions (the matrix
-        # changes only in its coefficients); rebuilt when CG needs far more iterations
-        self._amg: dict[str, tuple] = {}
+        # AMG hierarchies per key, reused as the preconditioner of later conditions (the
+        # matrix changes only in its coefficients): (size, preconditioner, CG iterations of
+        # its first solve, log10 coefficients), the most recent last
+        self._amg: dict[str, list[tuple]] = {}
 
     #: Earlier solutions kept per key for the initial guess (memory: this many vectors).
     max_snapshots = 6
+    #: AMG hierarchies kept per key (one per pressure of a T x P grid; memory: each is about
+    #: the size of the matrix).
+    max_hierarchies = 3
+
+    def _cg(
+        self,
+        Aff: sp.csr_matrix,
+        rhs: np.ndarray,
+        x0: np.ndarray,
+        rtol: float,
+        key: str,
+        coeffs: np.ndarray,
+    ) -> tuple[np.ndarray, int]:
+        """CG to the relative residual ``rtol`` from ``x0``, preconditioned by a stored
+        hierarchy whose ``coeffs`` are within 0.3 (a factor 2) of these, else by a new one;
+        a stored one that needs over twice its first solve's iterations is replaced.
+
+        BLAS runs on one thread here: CG's vector operations are too small to gain from more,
+        and threads that spin beside another busy process (a second study worker) made every
+        iteration about twice as slow (BENCHMARKS.md)."""
+        from scipy.sparse.linalg import cg
+        from threadpoolctl import threadpool_limits
+
+        stored = [h for h in self._amg.get(key, []) if h[0] == Aff.shape[0]]
+        near = [h for h in stored if np.all(np.abs(h[3] - coeffs) < 0.3)]
+        entry = min(near, key=lambda h: np.abs(h[3] - coeffs).sum()) if near else None
+        with threadpool_limits(limits=1, user_api="blas"):
+            for _attempt in (0, 1):
+                if entry is None:
+                    entry = (Aff.shape[0], _amg_preconditioner(Aff), None, coeffs)
+                it = 0
+
+                def count(_):
+                    nonlocal it
+                    it += 1
+
+                reused = entry[2] is not None
+                limit = 2 * entry[2] + 20 if reused else 2000
+                x, info = cg(
+                    Aff, rhs, x0=x0, rtol=rtol, atol=0.0, M=entry[1], maxiter=limit, callback=count
+                )
+                if info == 0 or not reused:
+                    break
+                stored = [h for h in stored if h is not entry]  # no longer fits: rebuild
+                entry = None
+        if info != 0:
+            raise RuntimeError(f"CG did not converge ({info}) after {it} iterations")
+        if entry[2] is None:
+            stored = [*stored, (entry[0], entry[1], it, entry[3])][-self.max_hierarchies :]
+        self._amg[key] = stored
+        return x, it
 
     def _snapshots_of(self, key: str, size: int) -> list[np.ndarray]:
         """This key's earlier solutions of the same size (another set of free nodes starts
@@ -164,16 +216,15 @@ class ConductionProblem:
         k_s: float,
         k_g: float,
         kapitza_resistance_m2K_W: float | None = None,
-        rtol: float = 1e-10,
+        rtol: float = 1e-8,
         key: str = "default",
     ) -> ConductionSolution:
         """Solve for k_s, k_g (W/m K) and R_K (m^2 K/W; None: perfect interfaces).
 
-        ``k_g = 0`` drops the gas entirely (solid-only problem, true vacuum).
+        ``k_g = 0`` drops the gas entirely (solid-only problem, true vacuum). ``rtol`` is CG's
+        relative residual: 1e-8 moved k_sg by at most 2e-7 against 1e-10 over the paper's grid
+        on a DEM cube (BENCHMARKS.md), far below the discretisation error (~1 %).
         """
-        import pyamg
-        from scipy.sparse.linalg import cg
-
         t0 = time.perf_counter()
         D = self.mesh.diameter_m
         merged = kapitza_resistance_m2K_W is None
@@ -198,46 +249,10 @@ class ConductionProblem:
         it = 0
         if free.any():
             x0 = self._initial_guess(Aff, rhs, key)
-            # reuse the hierarchy only for nearby coefficients (within a factor 2 in k_g/k_s
-            # and in the interface conductance): far away it preconditions badly
+            # the hierarchy of a nearby condition (within a factor 2 in k_g/k_s and in the
+            # interface conductance) preconditions this one; far away it preconditions badly
             coeffs = np.log10([max(k_g / k_s, 1e-300), max((h or 0.0) / k_s, 1e-300)])
-            cached = self._amg.get(key)
-            reuse = (
-                cached is not None
-                and cached[0] == Aff.shape
-                and bool(np.all(np.abs(cached[3] - coeffs) < 0.3))
-            )
-            for _attempt in (0, 1):
-                if not reuse:
-                    ml = pyamg.smoothed_aggregation_solver(
-                        Aff, symmetry="symmetric", max_coarse=500
-                    )
-                    cached = (Aff.shape, ml.aspreconditioner(cycle="V"), None, coeffs)
-                it = 0
-
-                def count(_):
-                    nonlocal it
-                    it += 1
-
-                limit = 2000 if not reuse or cached[2] is None else 2 * cached[2] + 20
-                x, info = cg(
-                    Aff,
-                    rhs,
-                    x0=x0,
-                    rtol=rtol,
-                    atol=0.0,
-                    M=cached[1],
-                    maxiter=limit,
-                    callback=count,
-                )
-                if info == 0 or not reuse:
-                    break
-                reuse = False  # the old hierarchy no longer fits: build a new one
-            if info != 0:
-                raise RuntimeError(f"CG did not converge ({info}) after {it} iterations")
-            if cached[2] is None:
-                cached = (cached[0], cached[1], it, cached[3])
-            self._amg[key] = cached
+            x, it = self._cg(Aff, rhs, x0, rtol, key, coeffs)
             u[free] = x
             snaps = self._snapshots_of(key, x.size)
             self._snapshots[key] = (snaps + [x])[max(0, len(snaps) + 1 - self.max_snapshots) :]
@@ -261,3 +276,20 @@ class ConductionProblem:
             k_g_W_mK=k_g,
             kapitza_resistance_m2K_W=kapitza_resistance_m2K_W,
         )
+
+
+def _amg_preconditioner(A: sp.csr_matrix):
+    """Classical (Ruge-Stueben) AMG V-cycle for the SPD matrix ``A``: strength threshold 0.5,
+    one forward Gauss-Seidel sweep before the coarse correction and one backward after (so the
+    cycle is symmetric, as CG needs). On the Kapitza-interface systems of a 330 um DEM cube it
+    took half the time of smoothed aggregation over the paper's grid (BENCHMARKS.md)."""
+    import pyamg
+
+    ml = pyamg.ruge_stuben_solver(
+        A,
+        strength=("classical", {"theta": 0.5}),
+        presmoother=("gauss_seidel", {"sweep": "forward"}),
+        postsmoother=("gauss_seidel", {"sweep": "backward"}),
+        max_coarse=500,
+    )
+    return ml.aspreconditioner(cycle="V")
