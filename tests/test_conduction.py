@@ -106,6 +106,33 @@ def test_vacuum_sc_with_necks_tends_to_ks_a_over_r():
     assert 0.93 < ratios[1] < 1.08
 
 
+def test_cases_count_the_solid_only_solve_once():
+    """One solid-only solve serves every temperature: its CG iterations are charged to the first
+    condition only, and each further condition reports its own gas solve's iterations (the same
+    sequence of solves repeated by hand on the same mesh)."""
+    from particlebed.conduction.study import cube_conductivity
+    from particlebed.physics.gas import gas_interface
+    from particlebed.physics.solid import silica
+
+    mat = silica()
+    geom = lattice_cube("sc", 330e-6, mat, 1)
+    mesh = build_mesh(geom, MeshResolution(far_size_D=0.3, neck_factor=0.5, rim_factor=0.25))
+    conds = [(300.15, 101325.0), (600.15, 2666.0)]
+    res, _ = cube_conductivity(geom, mat, "N2", mesh=mesh, conditions=conds)
+    p = ConductionProblem(mesh)
+    its = [p.solve(1.0, 0.0, None, key="vacuum").iterations]
+    for T, P in conds:
+        gi = gas_interface("N2", T + 0.5, P, mat.molar_mass_kg_mol)
+        k_s = mat.conductivity(T + 0.5)
+        its.append(
+            p.solve(
+                k_s, gi.state.conductivity_W_mK, gi.kapitza_resistance_m2K_W, key="gas"
+            ).iterations
+        )
+    assert its[0] > 0
+    assert [c.iterations for c in res.cases] == [its[0] + its[1], its[2]]
+
+
 def test_necks_are_set_to_the_jkr_radius():
     """Two overlapping spheres are moved so that their intersection circle has radius a."""
     x = np.array([[0.0, 0.0, 0.0], [0.98, 0.01, 0.0], [2.5, 0.0, 0.0]])

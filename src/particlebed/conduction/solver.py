@@ -98,6 +98,10 @@ class ConductionProblem:
     #: AMG hierarchies kept per key (one per pressure of a T x P grid; memory: each is about
     #: the size of the matrix).
     max_hierarchies = 3
+    #: CG preconditioner, a key of :data:`PRECONDITIONERS`.
+    preconditioner = "classical"
+    #: BLAS threads during CG (None: leave BLAS as it is).
+    blas_threads: int | None = 1
 
     def _cg(
         self,
@@ -112,19 +116,20 @@ class ConductionProblem:
         hierarchy whose ``coeffs`` are within 0.3 (a factor 2) of these, else by a new one;
         a stored one that needs over twice its first solve's iterations is replaced.
 
-        BLAS runs on one thread here: CG's vector operations are too small to gain from more,
-        and threads that spin beside another busy process (a second study worker) made every
-        iteration about twice as slow (BENCHMARKS.md)."""
+        BLAS runs on ``blas_threads`` (1) here: CG's vector operations are too small to gain
+        from more, and threads that spin beside another busy process (a second study worker)
+        made every iteration about twice as slow (BENCHMARKS.md)."""
         from scipy.sparse.linalg import cg
         from threadpoolctl import threadpool_limits
 
         stored = [h for h in self._amg.get(key, []) if h[0] == Aff.shape[0]]
         near = [h for h in stored if np.all(np.abs(h[3] - coeffs) < 0.3)]
         entry = min(near, key=lambda h: np.abs(h[3] - coeffs).sum()) if near else None
-        with threadpool_limits(limits=1, user_api="blas"):
+        with threadpool_limits(limits=self.blas_threads, user_api="blas"):
             for _attempt in (0, 1):
                 if entry is None:
-                    entry = (Aff.shape[0], _amg_preconditioner(Aff), None, coeffs)
+                    build = PRECONDITIONERS[self.preconditioner]
+                    entry = (Aff.shape[0], build(Aff), None, coeffs)
                 it = 0
 
                 def count(_):
@@ -278,11 +283,11 @@ class ConductionProblem:
         )
 
 
-def _amg_preconditioner(A: sp.csr_matrix):
+def classical_amg(A: sp.csr_matrix):
     """Classical (Ruge-Stueben) AMG V-cycle for the SPD matrix ``A``: strength threshold 0.5,
     one forward Gauss-Seidel sweep before the coarse correction and one backward after (so the
-    cycle is symmetric, as CG needs). On the Kapitza-interface systems of a 330 um DEM cube it
-    took half the time of smoothed aggregation over the paper's grid (BENCHMARKS.md)."""
+    cycle is symmetric, as CG needs). Over the paper's grid on a 330 um DEM cube it took half
+    the time of smoothed aggregation (BENCHMARKS.md)."""
     import pyamg
 
     ml = pyamg.ruge_stuben_solver(
@@ -293,3 +298,16 @@ def _amg_preconditioner(A: sp.csr_matrix):
         max_coarse=500,
     )
     return ml.aspreconditioner(cycle="V")
+
+
+def smoothed_aggregation_amg(A: sp.csr_matrix):
+    """pyamg's smoothed aggregation with its defaults (symmetric Gauss-Seidel): the solver's
+    first preconditioner, kept for comparison."""
+    import pyamg
+
+    ml = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=500)
+    return ml.aspreconditioner(cycle="V")
+
+
+#: CG preconditioners by name: each maps an SPD csr matrix to something CG can apply.
+PRECONDITIONERS = {"classical": classical_amg, "smoothed_aggregation": smoothed_aggregation_amg}

@@ -80,13 +80,14 @@ def cube_conductivity(
     progress=None,
     on_case=None,
     conditions: list[tuple[float, float]] | None = None,
+    rtol: float = 1e-8,
 ) -> tuple[ConductivityResult, ConductionProblem]:
     """Mesh once, then solve every (T, P) and the vacuum case per T.
 
     ``conditions`` (K, Pa pairs), when given, replaces the grid of ``temperatures_K`` x
     ``pressures_Pa`` (a resumed study solves only what is missing). ``on_case(case)`` is called
     with each :class:`ConductivityCase` as soon as it is solved (a resumable study writes it to
-    disk there).
+    disk there). ``rtol`` is CG's relative residual (:meth:`ConductionProblem.solve`).
 
     ``vacuum`` is ``"off"`` (k_s from the solid alone, the default) or ``"0.01torr"`` (the
     paper's near-vacuum solve with gas and Kapitza jumps). The 0.01 Torr solve keeps the gas at
@@ -110,23 +111,27 @@ def cube_conductivity(
         tm = T + 0.5
         ks = material.conductivity(tm)
         if vacuum == "off":
-            if unit_solid is None:
-                unit_solid = problem.solve(1.0, 0.0, None, key="vacuum")
-            vac = replace(
+            first = unit_solid is None
+            if first:
+                unit_solid = problem.solve(1.0, 0.0, None, rtol=rtol, key="vacuum")
+            vac = replace(  # its iterations and time count once, in the first condition
                 unit_solid,
                 k_W_mK=ks * unit_solid.k_W_mK,
                 flux_top=ks * unit_solid.flux_top,
                 flux_bottom=ks * unit_solid.flux_bottom,
                 k_s_W_mK=ks,
-                solve_time_s=0.0,
+                iterations=unit_solid.iterations if first else 0,
+                solve_time_s=unit_solid.solve_time_s if first else 0.0,
             )
         else:
             gi = gas_interface(gas, tm, VACUUM_PA, material.molar_mass_kg_mol)
             vac = problem.solve(
-                ks, gi.state.conductivity_W_mK, gi.kapitza_resistance_m2K_W, key="vacuum"
+                ks, gi.state.conductivity_W_mK, gi.kapitza_resistance_m2K_W, rtol, "vacuum"
             )
         gi = gas_interface(gas, tm, P, material.molar_mass_kg_mol)
-        sol = problem.solve(ks, gi.state.conductivity_W_mK, gi.kapitza_resistance_m2K_W, key="gas")
+        sol = problem.solve(
+            ks, gi.state.conductivity_W_mK, gi.kapitza_resistance_m2K_W, rtol, "gas"
+        )
         cases.append(_case(T, P, sol, vac))
         if on_case is not None:
             on_case(cases[-1])
