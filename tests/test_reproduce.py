@@ -36,7 +36,7 @@ def test_tasks_cover_the_paper_grid():
 
 def test_reproduce_collects_every_bed(monkeypatch, tmp_path):
     monkeypatch.setattr(rp, "run_task", _fake_task)
-    res = rp.reproduce(tmp_path, quick=True, polydisperse=True, progress=False)
+    res = rp.reproduce(tmp_path, quick=True, polydisperse=True, workers=1, progress=False)
     assert len(res.rows) == 6
     assert {r["structure"] for r in res.rows} == {"dem", "dem_poly"}
     assert set(res.structures) == set(rp.PAPER_D)

@@ -8,6 +8,7 @@ Tasks run one after the other, on a local process pool (``workers > 1``) or on a
 (``dask_address``); the results are the same.
 """
 
+import os
 import sys
 import time
 from dataclasses import dataclass, field
@@ -102,22 +103,27 @@ def reproduce(
     out_dir: str | Path,
     quick: bool = False,
     polydisperse: bool = False,
-    workers: int = 1,
+    workers: int | None = None,
     dask_address: str | None = None,
     progress: bool | None = None,
 ) -> ReproduceResult:
     """Run the paper's study into ``out_dir`` (see module docstring); tables and figures are
-    written by :func:`particlebed.report.write_study_outputs`."""
+    written by :func:`particlebed.report.write_study_outputs`.
+
+    ``workers``: beds run side by side in this many processes; None (the default) means one per
+    core, at most one per bed; 1 runs them one after the other in this process."""
     from tqdm import tqdm
 
     from particlebed.errors import ParameterError
 
-    if not 1 <= int(workers) <= 64:
+    if workers is not None and not 1 <= int(workers) <= 64:
         raise ParameterError("workers", workers, ">= 1 and <= 64")
     out = Path(out_dir)
     tasks = [ReproduceTask(d, False, quick, str(out)) for d in PAPER_D]
     if polydisperse:
         tasks += [ReproduceTask(d, True, quick, str(out)) for d in PAPER_D]
+    if workers is None:
+        workers = min(os.cpu_count() or 1, len(tasks))
     t0 = time.perf_counter()
     show = sys.stderr.isatty() if progress is None else progress
     bar = tqdm(total=len(tasks), desc="beds", disable=not show, file=sys.stderr)

@@ -23,7 +23,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     r.add_argument(
         "--polydisperse", action="store_true", help="also the paper's S4 size distributions"
     )
-    r.add_argument("--workers", default="1", help="beds run in parallel processes (default 1)")
+    r.add_argument(
+        "--workers",
+        default="auto",
+        help="beds run in parallel processes (default auto: one per core, at most one per bed)",
+    )
     r.add_argument("--dask", metavar="ADDRESS", help="run the beds on this Dask scheduler")
     r.set_defaults(func=run_reproduce)
 
@@ -121,7 +125,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
         args.out,
         quick=args.quick,
         polydisperse=args.polydisperse,
-        workers=int(parse_number(args.workers, "workers")),
+        workers=None if args.workers == "auto" else int(parse_number(args.workers, "workers")),
         dask_address=args.dask,
     )
     write_study_outputs(args.out, res.rows, res.structures, measurements, res.timings_s, res.notes)
