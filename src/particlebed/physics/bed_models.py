@@ -119,7 +119,8 @@ def zehner_bauer_schlunder(
 
     with k_p = k_s/k_g, k_G = 1/(1 + l/D) (Smoluchowski), k_rad = 4 sigma T^3 D /
     ((2/eps - 1) k_g), deformation factor B = C_f ((1-psi)/psi)^(10/9), C_f = 1.25 for spheres,
-    and flattening coefficient phi (0.0077 for spheres).
+    and flattening coefficient phi (0.0077 for spheres); the core conductivity k_c is
+    :func:`_zbs_core`.
     """
     psi = check_range("porosity", porosity, 0.0, 1.0, low_inclusive=False)
     check_range("diameter", diameter_m, 0.0, None, low_inclusive=False, unit=" m")
@@ -129,22 +130,7 @@ def zehner_bauer_schlunder(
     krad = 4.0 * STEFAN_BOLTZMANN_W_m2K4 * temperature_K**3 * diameter_m
     krad /= (2.0 / emissivity - 1.0) * k_g
     B = shape_factor * ((1.0 - psi) / psi) ** (10.0 / 9.0)
-    if psi < 1.0:
-        N = 1.0 / kG * (1.0 + (krad - B * kG) / kp) - B * (1.0 / kG - 1.0) * (1.0 + krad / kp)
-        kc = (
-            2.0
-            / N
-            * (
-                B
-                * (kp + krad - 1.0)
-                / (N**2 * kG * kp)
-                * log((kp + krad) / (B * (kG + (1.0 - kG) * (kp + krad))))
-                + (B + 1.0) / (2.0 * B) * (krad / kG - B * (1.0 + (1.0 - kG) * krad))
-                - (B - 1.0) / (N * kG)
-            )
-        )
-    else:
-        kc = 0.0
+    kc = _zbs_core(kp, krad, kG, B) if psi < 1.0 else 0.0
     s = sqrt(1.0 - psi)
     k_void = (1.0 - s) * psi * (1.0 / (psi - 1.0 + 1.0 / kG) + krad)
     k_core = s * (flattening * kp + (1.0 - flattening) * kc)
@@ -199,3 +185,41 @@ def kunii_smith(porosity: float, k_s: float, k_g: float, beta: float = 1.0) -> B
         k,
         {"k_s_W_mK": k_s, "k_g_W_mK": k_g, "porosity": psi, "phi": phi, "phi1": phi1, "phi2": phi2},
     )
+
+
+def _zbs_core(kp: float, krad: float, kG: float, B: float) -> float:
+    """Core conductivity k_c / k_g of the ZBS unit cell (VDI Heat Atlas D6.3):
+
+    k_c = 2/N { B (k_p + k_rad - 1) / (N^2 k_G k_p) ln[(k_p + k_rad) / (B (k_G + (1 - k_G)
+          (k_p + k_rad)))] + (B + 1)/(2B) [k_rad/k_G - B (1 + (1 - k_G) k_rad / k_G)]
+          - (B - 1)/(N k_G) },
+    N = (1/k_G)(1 + (k_rad - B k_G)/k_p) - B (1/k_G - 1)(1 + k_rad/k_p).
+
+    N = 0 (where the logarithm's argument is 1) is a removable singularity; the form above is
+    the one for which it is removable with radiation: with (1 - k_G) k_rad in place of
+    (1 - k_G) k_rad / k_G, as we first had it, k_c had a pole there and went negative below it
+    (k_eff < 0 at 20 Torr and 700 C for 67 um silica), and the two readings agree at k_G = 1.
+    Near N = 0 the closed form loses its digits to cancellation, so within |N| < 0.02 it is
+    interpolated linearly in N between N = -0.02 and N = +0.02 (N is linear in 1/k_G).
+    """
+    a = (1.0 - B) * (1.0 + krad / kp)  # N = a / k_G + c
+    c = B * (1.0 + krad / kp) - B / kp
+
+    def closed_form(kG: float) -> float:
+        N = a / kG + c
+        X = kp + krad
+        return (
+            2.0
+            / N
+            * (
+                B * (X - 1.0) / (N**2 * kG * kp) * log(X / (B * (kG + (1.0 - kG) * X)))
+                + (B + 1.0) / (2.0 * B) * (krad / kG - B * (1.0 + (1.0 - kG) * krad / kG))
+                - (B - 1.0) / (N * kG)
+            )
+        )
+
+    n, delta = a / kG + c, 0.02
+    if abs(n) >= delta or a == 0.0:
+        return closed_form(kG)
+    lo, hi = closed_form(a / (-delta - c)), closed_form(a / (delta - c))
+    return lo + (hi - lo) * (n + delta) / (2.0 * delta)
