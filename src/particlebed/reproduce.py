@@ -74,14 +74,16 @@ def task_configs(task: ReproduceTask):
     return study, dem
 
 
-def pour_task(task: ReproduceTask) -> None:
-    """The DEM pour of a task (nothing if it is done already)."""
+def pour_task(task: ReproduceTask) -> float:
+    """The DEM pour of a task (nothing if it is done already); returns its wall time, s."""
     from particlebed.physics.solid import load_material
     from particlebed.study import ensure_packing
 
+    t0 = time.perf_counter()
     study, dem = task_configs(task)
     if "dem" in study.structures:
         ensure_packing(dem, Path(task.out_dir) / task.label, load_material(study.solid))
+    return time.perf_counter() - t0
 
 
 def run_task(task: ReproduceTask):
@@ -128,6 +130,7 @@ def reproduce(
     show = sys.stderr.isatty() if progress is None else progress
     bar = tqdm(total=len(tasks), desc="beds", disable=not show, file=sys.stderr)
     results = []
+    timings = {}
     if dask_address:
         try:
             from dask.distributed import Client, as_completed
@@ -149,8 +152,8 @@ def reproduce(
 
         # pours first, one at a time: each uses every core of this machine (numba threads) and
         # two at once slow each other down tenfold; the conduction stages then share the pool
-        for t in tasks:
-            pour_task(t)
+        for t in tasks:  # the beds' own "dem" timings are then ~0
+            timings[f"pour_{t.label}"] = pour_task(t)
         # spawn, not fork: children forked after the pours (numba's OpenMP threads running in
         # this process) sat on a futex and never started their work
         spawn = multiprocessing.get_context("spawn")
@@ -163,7 +166,7 @@ def reproduce(
             results.append(run_task(t))
             bar.update()
     bar.close()
-    rows, structures, timings = [], {}, {}
+    rows, structures = [], {}
     for task_rows, task_structures, task_timings in results:
         rows += task_rows
         d = task_rows[0]["diameter_m"]

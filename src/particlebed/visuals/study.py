@@ -128,17 +128,18 @@ def plot_contributions(rows: list[dict], path: str | Path, pressure_Pa: float = 
             _sel(rows, diameter_m=d, pressure_Pa=pressure_Pa),
             key=lambda r: (r["structure"], r["temperature_K"]),
         )
-        labels = [f"{r['structure']}\n{r['temperature_K'] - 273.15:.0f}C" for r in rr]
+        labels = [f"{r['structure']} {r['temperature_K'] - 273.15:.0f} C" for r in rr]
         x = np.arange(len(rr))
         bottom = np.zeros(len(rr))
         for key, name in (("k_s_W_mK", "k_s"), ("k_g_W_mK", "k_g"), ("k_r_W_mK", "k_r")):
             share = np.array([100 * r[key] / r["k_eff_W_mK"] for r in rr])
             ax.bar(x, share, bottom=bottom, label=name)
             bottom += share
-        ax.set_xticks(x, labels, fontsize=6)
+        ax.set_xticks(x, labels, fontsize=6, rotation=90)
         ax.set_ylabel(f"share of k_eff at {pressure_Pa / TORR:.3g} Torr (%)")
         ax.set_title(f"D = {d * 1e6:.3g} um", fontsize=9)
-        ax.legend(fontsize=7)
+        ax.set_ylim(0, 118)  # room for the legend above the bars
+        ax.legend(fontsize=7, ncol=3, loc="upper center")
     fig.tight_layout()
     return _save(fig, path)
 
@@ -161,6 +162,7 @@ def plot_deviation(dev: list[dict], path: str | Path) -> Path:
         ax.set_xlabel("T0 (C)")
         ax.set_ylabel("deviation from measurement (%)")
         ax.set_title(f"D = {d * 1e6:.3g} um", fontsize=9)
-        ax.legend(fontsize=7)
+        ax.set_ylim(0, 118)  # room for the legend above the bars
+        ax.legend(fontsize=7, ncol=3, loc="upper center")
     fig.tight_layout()
     return _save(fig, path)
