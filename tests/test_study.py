@@ -121,3 +121,37 @@ def test_bad_config(tmp_path, capsys):
     assert "pressures_Pa" in capsys.readouterr().err
     (tmp_path / "c.toml").write_text("[beds]\nx = 1\n")
     assert main(["run", str(tmp_path / "c.toml")]) == 2
+
+
+def test_seeds_report_mean_and_spread(tmp_path):
+    """`--seeds 2`: the DEM bed is poured and solved with seeds s and s + 1; results.csv holds
+    their mean and sample standard deviation, computed here again from the two seeds' case
+    files; k_eff's spread is drawn as error bars (Fig. 4)."""
+    import json
+
+    import numpy as np
+
+    cfg = tmp_path / "bed.toml"
+    cfg.write_text(CONFIG.replace('["dem", "sc"]', '["dem"]').replace('"20torr", ', ""))
+    out = tmp_path / "out"
+    assert main(["run", str(cfg), "--out", str(out), "--seeds", "2"]) == 0
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    (gas,) = [r for r in rows if float(r["pressure_Pa"]) > 1e5]
+    assert int(gas["n_seeds"]) == 2
+    cases = [json.loads(f.read_text()) for f in sorted(out.glob("cases/dem_*101325Pa.json"))]
+    k = np.array([c["k_sg_W_mK"] for c in cases])
+    assert len(k) == 2 and k[0] != k[1]
+    assert float(gas["k_sg_W_mK"]) == pytest.approx(k.mean(), rel=1e-9)
+    assert float(gas["k_sg_std_W_mK"]) == pytest.approx(k.std(ddof=1), rel=1e-6)
+    assert float(gas["k_eff_std_W_mK"]) == pytest.approx(k.std(ddof=1), rel=1e-6)
+    assert float(gas["packing_density_std"]) > 0
+    assert (out / "fig4_k_vs_T.png").is_file()
+
+
+def test_seeds_out_of_range(tmp_path, capsys):
+    (tmp_path / "b.toml").write_text(CONFIG)
+    assert (
+        main(["run", str(tmp_path / "b.toml"), "--out", str(tmp_path / "o"), "--seeds", "0"]) == 2
+    )
+    assert "seeds" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()

@@ -264,15 +264,18 @@ def _row(study, mat, eps, structure, density, cn, seed, T, P, case) -> dict:
 
 
 def write_results(rows: list[dict], out_dir: str | Path) -> None:
-    """``results.csv`` (columns :data:`COLUMNS`) and ``results.json``, atomically."""
+    """``results.csv`` (columns :data:`COLUMNS`, then any further keys every row has, such as
+    the ``*_std`` columns and ``n_seeds`` of several seeds) and ``results.json``, atomically."""
     from particlebed.io.atomic import atomic_path
 
     out = Path(out_dir)
+    extra = [k for k in (rows[0] if rows else {}) if k not in COLUMNS and all(k in r for r in rows)]
+    columns = (*COLUMNS, *extra)
     with atomic_path(out / "results.csv") as tmp:
-        lines = [",".join(COLUMNS)]
+        lines = [",".join(columns)]
         for r in rows:
             lines.append(
-                ",".join(str(r[c]) if isinstance(r[c], str) else f"{r[c]:.10g}" for c in COLUMNS)
+                ",".join(str(r[c]) if isinstance(r[c], str) else f"{r[c]:.10g}" for c in columns)
             )
         tmp.write_text("\n".join(lines) + "\n")
     write_json(out / "results.json", rows)
@@ -305,3 +308,64 @@ def deviation(rows: list[dict], measurements: list[dict]) -> list[dict]:
 def with_seed(dem_config, seed: int):
     """The DEM configuration with another seed (uncertainty runs)."""
     return replace(dem_config, seed=seed)
+
+
+def run_study_seeds(
+    study: StudyConfig,
+    dem_config,
+    out_dir: str | Path,
+    n_seeds: int = 1,
+    progress: bool | None = None,
+) -> StudyResult:
+    """:func:`run_study` with ``n_seeds`` independent DEM seeds (``dem_config.seed``, +1, ...):
+    every structure with the first, the ``dem`` structure again with each further seed (lattices
+    do not depend on the seed). Rows of every seed; :func:`seed_statistics` averages them.
+    Timings are summed over the seeds."""
+    if not 1 <= int(n_seeds) <= 100:
+        raise ParameterError("seeds", n_seeds, ">= 1 and <= 100")
+    t0 = time.perf_counter()
+    rows, structures, timings = [], {}, {}
+    for k in range(int(n_seeds)):
+        only_dem = replace(study, structures=tuple(s for s in study.structures if s == "dem"))
+        res = run_study(
+            study if k == 0 else only_dem,
+            with_seed(dem_config, dem_config.seed + k),
+            out_dir,
+            progress=progress,
+        )
+        rows += res.rows
+        for key, v in res.timings_s.items():
+            timings[key] = timings.get(key, 0.0) + v
+        structures.update(res.structures)
+    timings["total"] = time.perf_counter() - t0
+    return StudyResult(rows, structures, timings)
+
+
+def seed_statistics(rows: list[dict]) -> list[dict]:
+    """Mean over seeds per (structure, D, T, P) of density, coordination number and the
+    conductivities, with their sample standard deviations as ``*_std`` columns
+    (``packing_density_std``, ``k_eff_std_W_mK``, ...) and ``n_seeds``."""
+    groups: dict[tuple, list[dict]] = {}
+    for r in rows:
+        groups.setdefault(
+            (r["structure"], r["diameter_m"], r["temperature_K"], r["pressure_Pa"]), []
+        ).append(r)
+    out = []
+    for g in groups.values():
+        m = dict(g[0])
+        for k in (
+            "packing_density",
+            "coordination_number",
+            "k_sg_W_mK",
+            "k_s_W_mK",
+            "k_g_W_mK",
+            "k_eff_W_mK",
+        ):
+            v = np.array([r[k] for r in g])
+            m[k] = float(v.mean())
+            m[k.replace("_W_mK", "") + "_std" + ("_W_mK" if k.endswith("_W_mK") else "")] = (
+                float(v.std(ddof=1)) if len(v) > 1 else 0.0
+            )
+        m["n_seeds"] = len(g)
+        out.append(m)
+    return out

@@ -1,8 +1,6 @@
 """`particlebed run CONFIG.toml` and `particlebed reproduce`: the end-to-end study."""
 
 import argparse
-import time
-from dataclasses import replace
 from pathlib import Path
 
 from particlebed.errors import ParameterError
@@ -48,72 +46,26 @@ def _measurements(path: str | None) -> list[dict] | None:
 
 def run(args: argparse.Namespace) -> int:
     from particlebed.report import write_study_outputs
-    from particlebed.study import load_study, run_study, with_seed
+    from particlebed.study import load_study, run_study_seeds, seed_statistics
 
     study, dem = load_study(args.config)
     measurements = _measurements(args.measurements)
-    n_seeds = int(float(args.seeds))
-    if not 1 <= n_seeds <= 100:
-        raise ParameterError("seeds", args.seeds, ">= 1 and <= 100")
+    n_seeds = int(parse_number(args.seeds, "seeds"))
     out = Path(args.out)
-    t0 = time.perf_counter()
-    rows, structures, timings = [], {}, {}
-    for k in range(n_seeds):
-        res = run_study(
-            study
-            if k == 0
-            else replace(study, structures=tuple(s for s in study.structures if s == "dem")),
-            with_seed(dem, dem.seed + k),
-            out,
-        )
-        rows += res.rows
-        for key, v in res.timings_s.items():
-            timings[key] = timings.get(key, 0.0) + v
-        structures.setdefault(study.diameter_m, {}).update(res.structures)
-    timings["total"] = time.perf_counter() - t0
+    res = run_study_seeds(study, dem, out, n_seeds)  # checks n_seeds before any work
+    rows = seed_statistics(res.rows) if n_seeds > 1 else res.rows
+    structures, timings = {study.diameter_m: res.structures}, res.timings_s
     notes = [
         f"{n_seeds} DEM seed(s) from {dem.seed}",
         f"mesh resolution {study.resolution}",
         f"k_s from vacuum = {study.vacuum}",
     ]
-    write_study_outputs(
-        out, _seed_stats(rows) if n_seeds > 1 else rows, structures, measurements, timings, notes
-    )
+    write_study_outputs(out, rows, structures, measurements, timings, notes)
     print(
-        f"wrote {out}/results.csv, results.json, report.md ({len(rows)} rows, "
+        f"wrote {out}/results.csv, results.json, report.md ({len(res.rows)} rows, "
         f"{timings['total']:.0f} s)"
     )
     return 0
-
-
-def _seed_stats(rows: list[dict]) -> list[dict]:
-    """Mean over seeds per (structure, D, T, P), with *_std columns."""
-    import numpy as np
-
-    groups: dict[tuple, list[dict]] = {}
-    for r in rows:
-        groups.setdefault(
-            (r["structure"], r["diameter_m"], r["temperature_K"], r["pressure_Pa"]), []
-        ).append(r)
-    out = []
-    for g in groups.values():
-        m = dict(g[0])
-        for k in (
-            "packing_density",
-            "coordination_number",
-            "k_sg_W_mK",
-            "k_s_W_mK",
-            "k_g_W_mK",
-            "k_eff_W_mK",
-        ):
-            v = np.array([r[k] for r in g])
-            m[k] = float(v.mean())
-            m[k.replace("_W_mK", "") + "_std" + ("_W_mK" if k.endswith("_W_mK") else "")] = (
-                float(v.std(ddof=1)) if len(v) > 1 else 0.0
-            )
-        m["n_seeds"] = len(g)
-        out.append(m)
-    return out
 
 
 def run_reproduce(args: argparse.Namespace) -> int:

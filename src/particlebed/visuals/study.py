@@ -37,6 +37,23 @@ def _sel(rows, **kw):
     ]
 
 
+def _k_eff_line(ax, x, rr, style: str, color: str, label: str) -> None:
+    """k_eff of ``rr`` against ``x``, with the seeds' standard deviation (``k_eff_std_W_mK``,
+    written by ``--seeds N``) as error bars where the rows have it."""
+    yerr = [r["k_eff_std_W_mK"] for r in rr] if all("k_eff_std_W_mK" in r for r in rr) else None
+    ax.errorbar(
+        x,
+        [r["k_eff_W_mK"] for r in rr],
+        yerr=yerr,
+        fmt=style,
+        color=color,
+        marker="o",
+        ms=3,
+        capsize=2 if yerr else 0,
+        label=label,
+    )
+
+
 def plot_k_vs_temperature(rows: list[dict], path: str | Path, measurements=None) -> Path:
     """k_eff against T0, one panel per diameter, a colour per pressure (Fig. 4a-c)."""
     plt = _plt()
@@ -52,15 +69,7 @@ def plot_k_vs_temperature(rows: list[dict], path: str | Path, measurements=None)
                 if not rr:
                     continue
                 t = [r["temperature_K"] - 273.15 for r in rr]
-                ax.plot(
-                    t,
-                    [r["k_eff_W_mK"] for r in rr],
-                    STYLE.get(s, "-"),
-                    color=f"C{ci}",
-                    marker="o",
-                    ms=3,
-                    label=f"{s} {P / TORR:.3g} Torr",
-                )
+                _k_eff_line(ax, t, rr, STYLE.get(s, "-"), f"C{ci}", f"{s} {P / TORR:.3g} Torr")
                 if s == "dem" or len({r["structure"] for r in rows}) == 1:
                     ax.plot(t, [r["k_zbs_W_mK"] for r in rr], ":", color=f"C{ci}", lw=0.8)
             if measurements:
@@ -100,15 +109,11 @@ def plot_k_vs_pressure(rows: list[dict], path: str | Path, temperatures_K=None) 
                     key=lambda r: r["pressure_Pa"],
                 )
                 if rr:
-                    ax.semilogx(
-                        [r["pressure_Pa"] / TORR for r in rr],
-                        [r["k_eff_W_mK"] for r in rr],
-                        STYLE.get(s, "-"),
-                        color=f"C{ci}",
-                        marker="o",
-                        ms=3,
-                        label=f"{s} {d * 1e6:.3g} um",
+                    p_torr = [r["pressure_Pa"] / TORR for r in rr]
+                    _k_eff_line(
+                        ax, p_torr, rr, STYLE.get(s, "-"), f"C{ci}", f"{s} {d * 1e6:.3g} um"
                     )
+                    ax.set_xscale("log")
         ax.set_title(f"T0 = {T - 273.15:.0f} C", fontsize=9)
         ax.set_xlabel("N2 pressure (Torr)")
         ax.set_ylabel("k_eff (W/m K)")
