@@ -167,7 +167,6 @@ def plot_deviation(dev: list[dict], path: str | Path) -> Path:
         ax.set_xlabel("T0 (C)")
         ax.set_ylabel("deviation from measurement (%)")
         ax.set_title(f"D = {d * 1e6:.3g} um", fontsize=9)
-        ax.set_ylim(0, 118)  # room for the legend above the bars
-        ax.legend(fontsize=7, ncol=3, loc="upper center")
+        ax.legend(fontsize=7)
     fig.tight_layout()
     return _save(fig, path)
