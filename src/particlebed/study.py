@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from particlebed.config import _flag, _list_of, _text, build_section, param, validate
-from particlebed.errors import ParameterError
+from particlebed.errors import ParameterError, check_range
 from particlebed.io.atomic import write_json
 from particlebed.units import parse_length, parse_pressure, parse_temperature
 
@@ -321,12 +321,11 @@ def run_study_seeds(
     every structure with the first, the ``dem`` structure again with each further seed (lattices
     do not depend on the seed). Rows of every seed; :func:`seed_statistics` averages them.
     Timings are summed over the seeds."""
-    if not 1 <= int(n_seeds) <= 100:
-        raise ParameterError("seeds", n_seeds, ">= 1 and <= 100")
+    n = int(check_range("seeds", n_seeds, 1, 100))
     t0 = time.perf_counter()
+    only_dem = replace(study, structures=tuple(s for s in study.structures if s == "dem"))
     rows, structures, timings = [], {}, {}
-    for k in range(int(n_seeds)):
-        only_dem = replace(study, structures=tuple(s for s in study.structures if s == "dem"))
+    for k in range(n):
         res = run_study(
             study if k == 0 else only_dem,
             with_seed(dem_config, dem_config.seed + k),

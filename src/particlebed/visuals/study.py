@@ -113,7 +113,7 @@ def plot_k_vs_pressure(rows: list[dict], path: str | Path, temperatures_K=None) 
                     _k_eff_line(
                         ax, p_torr, rr, STYLE.get(s, "-"), f"C{ci}", f"{s} {d * 1e6:.3g} um"
                     )
-                    ax.set_xscale("log")
+        ax.set_xscale("log")
         ax.set_title(f"T0 = {T - 273.15:.0f} C", fontsize=9)
         ax.set_xlabel("N2 pressure (Torr)")
         ax.set_ylabel("k_eff (W/m K)")
