@@ -60,7 +60,7 @@ class MeshResolution:
     cap_film_factor: float = 0.3
     #: element size on the cap and in the sphere below it, x b (the flux spreads from it;
     #: 1 or more: no such field)
-    cap_size_factor: float = 0.125
+    cap_size_factor: float = 1 / 6
     #: with subgrid contacts, pairs of spheres closer than this (D) without touching get caps
     #: and a coupling too (the film inside the cap is subgrid); 0: every gap is meshed
     subgrid_gap_D: float = 0.06
@@ -721,13 +721,12 @@ def _size_field(
                     s = res.gap_factor * max(sizes[sel].min(), res.gap_min_size_D)
                     threshold(mid[sel], s, 0.5 * np.sqrt(0.5 * sizes[sel].max()))
     if res.gas_size_D is not None and res.gas_size_D < far and gas_volumes:
-        c = gmsh.model.mesh.field.add("MathEval")
-        gmsh.model.mesh.field.setString(c, "F", f"{res.gas_size_D:.6g}")
-        r = gmsh.model.mesh.field.add("Restrict")
-        gmsh.model.mesh.field.setNumber(r, "InField", c)
-        gmsh.model.mesh.field.setNumbers(r, "VolumesList", gas_volumes)
-        gmsh.model.mesh.field.setNumber(r, "IncludeBoundary", 1)
-        fields.append(r)
+        c = gmsh.model.mesh.field.add("Constant")
+        gmsh.model.mesh.field.setNumber(c, "VIn", res.gas_size_D)
+        gmsh.model.mesh.field.setNumber(c, "VOut", far)
+        gmsh.model.mesh.field.setNumbers(c, "VolumesList", gas_volumes)
+        gmsh.model.mesh.field.setNumber(c, "IncludeBoundary", 1)
+        fields.append(c)
     if res.film and len(cp):
         # the film around each contact, h(d) ~ d^2 / (2 R*), down to the neck's own size
         film(cp, res.neck_factor * float(radii.min()) / res.gap_factor, 0.25)
@@ -747,11 +746,10 @@ def _cap_fields(caps: dict, res: MeshResolution, gas_volumes: list[int] | None) 
     fields = []
     far = res.far_size_D
     for c, pair in enumerate(caps["classes"]):
-        curves, faces = [], []
+        curves = []
         for k in np.nonzero(caps["class"] == c)[0]:
             centre = (caps["cap_i"][k], caps["cap_j"][k])
             for side, srfs in enumerate(caps["surfaces"][k]):
-                faces += srfs
                 for srf in srfs:
                     for _, cv in gmsh.model.getBoundary([(2, srf)], oriented=False):
                         cv = abs(cv)
@@ -789,17 +787,14 @@ def _cap_fields(caps: dict, res: MeshResolution, gas_volumes: list[int] | None) 
             gmsh.model.mesh.field.setNumber(only, "IncludeBoundary", 1)
             film = only
         fields += [rim, film]
-        if res.cap_size_factor < 1.0:
-            on = gmsh.model.mesh.field.add("Distance")
-            gmsh.model.mesh.field.setNumbers(on, "SurfacesList", sorted(set(faces)))
-            gmsh.model.mesh.field.setNumber(on, "Sampling", 20)
+        if res.cap_size_factor < 1.0:  # every point of a cap is within b of its rim
             cap = gmsh.model.mesh.field.add("Threshold")
             size = max(res.cap_size_factor * b, res.min_size_D)
-            gmsh.model.mesh.field.setNumber(cap, "InField", on)
+            gmsh.model.mesh.field.setNumber(cap, "InField", dist)
             gmsh.model.mesh.field.setNumber(cap, "SizeMin", size)
             gmsh.model.mesh.field.setNumber(cap, "SizeMax", far)
-            gmsh.model.mesh.field.setNumber(cap, "DistMin", 0.5 * b)
-            gmsh.model.mesh.field.setNumber(cap, "DistMax", 0.5 * b + (far - size) / res.grading)
+            gmsh.model.mesh.field.setNumber(cap, "DistMin", b)
+            gmsh.model.mesh.field.setNumber(cap, "DistMax", b + (far - size) / res.grading)
             fields.append(cap)
     return fields
 
