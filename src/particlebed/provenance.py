@@ -33,7 +33,8 @@ NUMERICS = {
     # number of threads)
     "packing": 2,
     # 2: gmsh on one thread (deterministic); the key hashes the cube geometry itself
-    "mesh": 2,
+    # 3: curve sizes integrated to 1e-3 (gmsh's Mesh.LcIntegrationPrecision), cap fields
+    "mesh": 3,
     "case": 1,
 }
 

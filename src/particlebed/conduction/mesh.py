@@ -64,6 +64,8 @@ class MeshResolution:
     #: with subgrid contacts, pairs of spheres closer than this (D) without touching get caps
     #: and a coupling too (the film inside the cap is subgrid); 0: every gap is meshed
     subgrid_gap_D: float = 0.06
+    #: relative precision of gmsh's integration of the size field along curves
+    lc_integration_precision: float = 1e-3
     algorithm_3d: int = 10  # HXT (Delaunay, 1, was faster on one cube and 3x slower on another)
 
     def scaled(self, factor: float) -> "MeshResolution":
@@ -406,7 +408,12 @@ def _subgrid_model(g: CubeGeometry, caps: dict) -> tuple[list[int], set[int], li
     box = occ.addBox(0, 0, 0, L, L, L)
     solid, _ = occ.intersect(pieces, occ.copy([(3, box)]))
     holes = []
-    for c in cyl:  # one by one: the contact of each hole is known
+    for k, c in enumerate(cyl):  # one by one: the contact of each hole is known
+        ends = np.array([caps["cap_i"][k], caps["cap_j"][k]])
+        b = float(caps["b"][k])
+        if np.all(ends - b > 1e-9) and np.all(ends + b < L - 1e-9):
+            holes.append([c])  # inside the cube: nothing to cut
+            continue
         h, _ = occ.intersect([c], occ.copy([(3, box)]))
         holes.append(h)
     flat = [h for hs in holes for h in hs]
@@ -522,6 +529,10 @@ def _generate(res: MeshResolution) -> None:
     gmsh.option.setNumber("Mesh.Algorithm3D", res.algorithm_3d)
     gmsh.option.setNumber("Mesh.MeshSizeMin", res.min_size_D)
     gmsh.option.setNumber("Mesh.MeshSizeMax", res.far_size_D)
+    # gmsh integrates 1/size along each curve to place its nodes, to 1e-9 by default: with
+    # the cubes' many distance fields that took 81 of 127 s on a 3 D quick cube (1D: 2.3 s at
+    # 1e-3; 434,000 tetrahedra against 432,640)
+    gmsh.option.setNumber("Mesh.LcIntegrationPrecision", res.lc_integration_precision)
     gmsh.model.mesh.generate(3)
 
 

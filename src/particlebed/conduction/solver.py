@@ -68,7 +68,9 @@ class ConductionProblem:
         self.tets_with_duplicates = tets
         pts = np.hstack([mesh.points, mesh.points[:, iface_nodes]])
         self.points_with_duplicates = pts
-        m = MeshTet(pts, tets, validate=False, sort_t=False)
+        m = MeshTet(
+            np.ascontiguousarray(pts), np.ascontiguousarray(tets), validate=False, sort_t=False
+        )
 
         @BilinearForm
         def laplace(u, v, w):
