@@ -132,7 +132,9 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"network: {result.n_spheres} spheres, {result.n_pairs} pairs, {result.n_contacts} "
         f"contacts (coordination {result.coordination_number:.2f}), {result.n_bulk_spheres} in "
-        f"the bulk; set-up {result.timings_s.get('pairs_s', 0):.2f} s"
+        f"the bulk; set-up {result.timings_s.get('setup_s', 0):.2f} s (pairs and faces "
+        f"{result.timings_s.get('pairs_s', 0):.2f} s), per condition "
+        f"{_span(result.timings_s.get('conditions_s', []))} s"
     )
     for c in result.cases:
         print(
@@ -142,6 +144,14 @@ def run(args: argparse.Namespace) -> int:
             f"({c.solve_time_s:.2f} s, imbalance {c.flux_imbalance:.1e})"
         )
     return 0
+
+
+def _span(values: list[float]) -> str:
+    """ "0.31" or "0.29-0.33" (seconds)."""
+    if not values:
+        return "-"
+    lo, hi = min(values), max(values)
+    return f"{lo:.2f}" if f"{lo:.2f}" == f"{hi:.2f}" else f"{lo:.2f}-{hi:.2f}"
 
 
 def _source(args: argparse.Namespace):

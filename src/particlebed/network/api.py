@@ -63,7 +63,9 @@ class NetworkProfile:
 
 @dataclass(frozen=True)
 class NetworkCase:
-    """One (T0, P, direction): conductivities in W/m K (module docstring)."""
+    """One (T0, P, direction): conductivities in W/m K (module docstring). ``solve_time_s``:
+    seconds of this case alone (its solve, whole-bed, bulk and profile k), the first direction
+    of a condition also the condition's pair conductances."""
 
     temperature_K: float
     pressure_Pa: float
@@ -109,7 +111,10 @@ class NetworkFields:
 
 @dataclass(frozen=True)
 class NetworkResult:
-    """The network of one packing and all its cases."""
+    """The network of one packing and all its cases. ``timings_s``: ``gas_properties_s``,
+    ``pairs_s`` (pairs, necks, Voronoi faces), ``table_s`` (the near-contact table, once per
+    process), ``solid_s`` (the solid-only solves), ``setup_s`` (their sum), ``conditions_s``
+    (wall seconds per (T0, P), all directions), ``cases_s`` and ``total_s``."""
 
     n_spheres: int
     n_pairs: int
@@ -346,6 +351,7 @@ def network_conductivity(
     fields_t: dict[str, np.ndarray] = {}
     fields_q: dict[str, np.ndarray] = {}
     first_h = None
+    condition_s: list[float] = []
     t0 = time.perf_counter()
     for T in temps:
         tm = T + 0.5
@@ -355,7 +361,7 @@ def network_conductivity(
             gi = interfaces[(T, P)]
             kg = gi.state.conductivity_W_mK
             g = gi.jump_distance_m
-            tc = time.perf_counter()
+            tc = t_cond = time.perf_counter()
             cond = pair_conductances(geom, ks, kg, g, gas_model=gas_model)
             for name in dirs:
                 axis = AXES[name]
@@ -405,6 +411,10 @@ def network_conductivity(
                     temp = sol["plate"].temperature
                     fields_t[name] = T + temp
                     fields_q[name] = cond.total_W_K * np.nan_to_num(temp[geom.i] - temp[geom.j])
+                tc = time.perf_counter()
+            condition_s.append(time.perf_counter() - t_cond)
+    timings["conditions_s"] = condition_s
+    timings["setup_s"] = timings["pairs_s"] + timings["table_s"] + timings["solid_s"]
     timings["cases_s"] = time.perf_counter() - t0
     timings["total_s"] = time.perf_counter() - t_start
     fields = None

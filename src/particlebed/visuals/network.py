@@ -1,5 +1,5 @@
 """Figure of a network result: k(z) over the bed height and k against the distance from the
-nearest side wall (direction z)."""
+nearest side wall (direction z), as fractions of the bulk k."""
 
 from pathlib import Path
 
@@ -10,8 +10,12 @@ from particlebed.io.atomic import atomic_path
 
 def plot_network_profiles(result, path: str | Path) -> Path | None:
     """Two panels for every z case of ``result`` (a ``particlebed.network.NetworkResult``):
-    k(z) / W/m K against z / D, and k against the wall distance / D, with the bulk k dashed.
-    Returns None when there is no z case."""
+    k(z) over the bed height (slabs of the whole cross-section, so below the bulk k by the wall
+    layers' share) and k against the distance from the nearest side wall, each as a
+    fraction of the case's bulk k (so that conditions an order of magnitude apart share one
+    axis; the bulk k of each case, W/m K, is in the legend). The wall panel marks where the
+    bulk region begins; its first band (0-0.5 D) holds no sphere centres, only the outer
+    halves of the wall layer and the gap to the wall. Returns None when there is no z case."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -21,37 +25,60 @@ def plot_network_profiles(result, path: str | Path) -> Path | None:
     if not cases:
         return None
     d = result.mean_diameter_m
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.0), sharey=True)
+    markers = "osD^v<>ph*"
     for n, c in enumerate(cases):
         colour = f"C{n % 10}"
-        label = f"{c.temperature_K - 273.15:.0f} C, {c.pressure_Pa / 133.322:.4g} Torr"
+        label = (
+            f"{c.temperature_K - 273.15:.0f} C, {c.pressure_Pa / 133.322:.4g} Torr: "
+            f"bulk {c.k_sg_bulk_W_mK:.3f}"
+        )
+        style = dict(color=colour, marker=markers[n % len(markers)], ms=3.5, lw=1.0)
+        kb = c.k_sg_bulk_W_mK
         axes[0].plot(
             np.asarray(c.profile_z.position_m) / d,
-            c.profile_z.k_W_mK,
-            "o-",
-            ms=3,
-            color=colour,
+            np.asarray(c.profile_z.k_W_mK) / kb,
             label=label,
+            **style,
         )
         axes[1].plot(
             np.asarray(c.profile_wall.position_m) / d,
-            c.profile_wall.k_W_mK,
-            "o-",
-            ms=3,
-            color=colour,
+            np.asarray(c.profile_wall.k_W_mK) / kb,
+            **style,
         )
-        for ax in axes:
-            ax.axhline(c.k_sg_bulk_W_mK, color=colour, ls="--", lw=0.7)
-    axes[0].set_xlabel("height z / D")
-    axes[0].set_ylabel("k(z), conduction network (W/m K)")
-    axes[1].set_xlabel("distance from the nearest side wall / D")
-    axes[1].set_ylabel("k, heat flow along z (W/m K)")
-    axes[0].legend(fontsize=7)
-    fig.suptitle(
-        f"thermal network, {result.n_spheres} spheres, D = {d * 1e6:.0f} um (dashed: bulk)",
-        fontsize=10,
+    for ax in axes:
+        ax.axhline(1.0, color="0.4", ls="--", lw=0.8)
+        ax.grid(alpha=0.3)
+    axes[1].axvline(result.bulk_D + 0.5, color="0.4", ls=":", lw=0.8)
+    axes[1].text(
+        result.bulk_D + 0.55,
+        0.02,
+        "bulk region ->",
+        transform=axes[1].get_xaxis_transform(),
+        fontsize=8,
+        color="0.3",
     )
-    fig.tight_layout()
+    axes[0].set_title("k(z): 1 D slabs of the whole cross-section (wall layers in)", fontsize=8)
+    axes[1].set_title("0.5 D bands from the nearest side wall, over the bulk height", fontsize=8)
+    axes[0].set_xlabel("height z / D (between the plates)")
+    axes[0].set_ylabel("k / k_bulk  (heat along z)")
+    axes[1].set_xlabel("distance from the nearest side wall / D")
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(
+        handles,
+        labels,
+        title="T0, P: k_bulk (W/m K)",
+        fontsize=7,
+        title_fontsize=7,
+        loc="center right",
+        frameon=False,
+    )
+    fig.suptitle(
+        f"thermal network, {result.n_spheres} spheres, D = {d * 1e6:.0f} um: k(z) and the wall "
+        "profile against the bulk k (dashed: k = k_bulk; radiation not included)",
+        fontsize=9,
+    )
+    fig.tight_layout(rect=(0, 0, 0.80, 1))
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
