@@ -135,7 +135,7 @@ def test_sc_lattice_is_isotropic_and_conserves_heat():
         for P in (2666.4, 101325.0):
             ks = [c.k_sg_W_mK for c in r.cases if c.temperature_K == T and c.pressure_Pa == P]
             assert len(ks) == 3
-            assert max(ks) - min(ks) < 1e-8 * max(ks)  # faces sampled in float32
+            assert max(ks) - min(ks) < 1e-8 * max(ks)
             bulk = [
                 c.k_sg_bulk_W_mK for c in r.cases if c.temperature_K == T and c.pressure_Pa == P
             ]
@@ -163,6 +163,37 @@ def test_a_random_packing_conserves_heat_and_its_directions_differ_little():
     k = [c.k_sg_W_mK for c in r.cases]
     assert max(k) / min(k) < 1.1
     assert all(c.k_s_W_mK == 0 for c in r.cases)
+
+
+def test_compiled_faces_equal_the_former_numpy_faces():
+    """The numba face loop (``solver.face_radii``) gives the faces of the vectorised numpy
+    implementation it replaced (commit eadd17c, float32 sampling) on a jittered FCC block of
+    256 spheres, radii +-10 % (radical, not plain, Voronoi; second-shell pairs within the
+    0.5 D gap have empty faces), with and without the cap: the same empty faces and unbounded
+    directions, and the radii to the float32 round-off of the old code (the old code run in
+    float64 agreed to 4e-14). Reference arrays: tests/data/network_faces_numpy.npz."""
+    from pathlib import Path
+
+    from particlebed.network.solver import face_radii
+
+    ref = np.load(Path(__file__).parent / "data" / "network_faces_numpy.npz")
+    x, r, i, j = ref["positions"], ref["radii"], ref["i"], ref["j"]
+    dist = np.linalg.norm(x[j] - x[i], axis=1)
+    for cap, key in ((dist / np.sqrt(2.0), "rho_cap"), (None, "rho")):
+        new = face_radii(x, r, i, j, cap_m=cap)
+        old = ref[key].astype(float)
+        assert new.shape == old.shape == (1652, 16)
+        assert np.array_equal(np.isinf(new), np.isinf(old))
+        assert np.array_equal(new == 0, old == 0)
+        assert (old[:, 0] == 0).sum() == 390  # empty faces
+        ok = np.isfinite(old) & (old > 0)
+        np.testing.assert_allclose(new[ok], old[ok], rtol=1e-4)
+        # the face areas as pair_geometry takes them (directions clipped at d / sqrt(2))
+        clip = (dist / np.sqrt(2.0))[:, None]
+        area_new, area_old = (
+            np.mean(np.where(ok, np.minimum(a, clip), 0.0) ** 2, axis=1) for a in (new, old)
+        )
+        np.testing.assert_allclose(area_new, area_old, rtol=2e-6)
 
 
 # ---------------------------------------------------------------- the gas film

@@ -1,9 +1,10 @@
 """Graph of the bed and its Kirchhoff solve: pairs, cut-off radii, Laplacian, isothermal plates.
 
-Vectorised numpy / scipy throughout (a k-d tree for the neighbours, no Python loop over pairs):
+Vectorised numpy / scipy (a k-d tree for the neighbours, no Python loop over pairs) and one
+compiled (numba) loop for the Voronoi faces:
 
 - :func:`find_pairs`: every pair whose surface gap is below ``max_gap_m`` (cKDTree).
-- :func:`cutoff_radii`: where each pair's gas film ends, r_c: the inscribed radius of the pair's
+- :func:`face_radii`: where each pair's gas film ends, r_c: the inscribed radius of the pair's
   face in the radical (power) Voronoi tessellation, seen from the pair axis, at most the smaller
   radius (beyond R the lines parallel to the axis no longer meet both spheres). For neighbours
   k of sphere i, the face of (i, j) lies on the radical plane at s_ij = (d_ij^2 + R_i^2 -
@@ -23,6 +24,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from scipy import sparse
 from scipy.spatial import cKDTree
 
@@ -36,8 +38,6 @@ FACE_ANGLES = 16
 #: Turn of the sampling directions, in steps: a square face seen in a frame along the
 #: lattice axes is sampled exactly (root of the polar-sum error at 16 directions).
 FACE_TURN = 0.2091444546
-#: Directed-edge combinations processed at once in :func:`face_radii` (memory bound).
-FACE_CHUNK = 500_000
 
 
 def find_pairs(
@@ -81,95 +81,121 @@ def face_radii(
     axis point (some t_k <= 0) is taken as empty. ``cap_m`` (per pair): planes farther than
     this are skipped (they cannot bound a face that is clipped there anyway). Sampled at
     :data:`FACE_ANGLES` directions, turned by :data:`FACE_TURN`, a face's area (pi times the mean of
-    rho^2) is within -2.4..+4.9 % for a square (any rotation), unbiased on average."""
-    x = np.asarray(positions_m, float)
-    r = np.asarray(radii_m, float)
+    rho^2) is within -2.4..+4.9 % for a square (any rotation), unbiased on average.
+
+    The neighbours k are those of the pair list itself (every sphere's pairs, in a CSR
+    adjacency); the loop over pairs and their neighbours is compiled (:func:`_face_kernel`,
+    numba, one thread), float64 throughout."""
+    x = np.ascontiguousarray(positions_m, dtype=float)
+    r = np.ascontiguousarray(radii_m, dtype=float)
+    i = np.ascontiguousarray(i, dtype=np.int64)
+    j = np.ascontiguousarray(j, dtype=np.int64)
     n_pairs = i.size
     if n_pairs == 0:
         return np.zeros((0, n_angles))
-    # one in-plane frame (p, q) per pair, shared by its two directed edges
-    axis = x[j] - x[i]
-    axis /= np.linalg.norm(axis, axis=1)[:, None]
-    helper = np.where(np.abs(axis[:, [0]]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
-    p = np.cross(axis, helper)
-    p /= np.linalg.norm(p, axis=1)[:, None]
-    q = np.cross(axis, p)
-    # directed edges: (i -> j) for e < n_pairs, (j -> i) after
+    cap = (
+        np.full(n_pairs, np.inf)
+        if cap_m is None
+        else np.ascontiguousarray(np.broadcast_to(cap_m, (n_pairs,)), dtype=float)
+    )
+    # directed edges (i -> j, then j -> i) grouped by their source: CSR adjacency
     src = np.concatenate([i, j])
     dst = np.concatenate([j, i])
-    vec = x[dst] - x[src]
-    d = np.linalg.norm(vec, axis=1)
-    u = vec / d[:, None]
-    s = (d**2 + r[src] ** 2 - r[dst] ** 2) / (2.0 * d)  # radical plane distance from src
-    pair_of = np.concatenate([np.arange(n_pairs), np.arange(n_pairs)])
     order = np.argsort(src, kind="stable")
-    src_s, u_s, s_s, pair_s = src[order], u[order], s[order], pair_of[order]
-    del u, s, vec, d
-    counts = np.bincount(src_s, minlength=x.shape[0])
-    start = np.concatenate([[0], np.cumsum(counts)])[:-1]
-    m = counts[src_s]  # size of the group of each (sorted) edge
-    cum = np.cumsum(m)
+    nbr = dst[order]
+    start = np.zeros(x.shape[0] + 1, np.int64)
+    np.cumsum(np.bincount(src, minlength=x.shape[0]), out=start[1:])
+    # each edge's unit vector and radical-plane distance, in CSR order
+    vec = x[nbr] - x[src[order]]
+    d = np.sqrt(np.einsum("ij,ij->i", vec, vec))
+    unit = vec / d[:, None]
+    plane = (d**2 + r[src[order]] ** 2 - r[nbr] ** 2) / (2.0 * d)
+    del vec, d, src, dst, order
     # the sampling directions: the same for every pair (so that a lattice stays isotropic),
     # turned by FACE_TURN of a step, where a square face in the frame of a lattice axis
     # comes out exact (16 directions: +4.9 % without the turn); for faces at random
     # orientation the polar sum is unbiased (mean error 2e-5 for squares and hexagons)
     phi = 2.0 * np.pi * (np.arange(n_angles) + FACE_TURN) / n_angles
-    cos_m, sin_m = np.cos(phi).astype(np.float32), np.sin(phi).astype(np.float32)
-    cap_s = cap_m[pair_s] if cap_m is not None else np.full(src_s.size, np.inf)
-    best_s = np.full((src_s.size, n_angles), np.inf, dtype=np.float32)
-    lo = 0
-    while lo < src_s.size:  # chunks of edges, each with all edges of the same source
-        base = int(cum[lo - 1]) if lo else 0
-        hi = max(int(np.searchsorted(cum, base + FACE_CHUNK, "right")), lo + 1)
-        mm = m[lo:hi]
-        e = np.repeat(np.arange(lo, hi), mm)
-        k = np.arange(e.size) - np.repeat(cum[lo:hi] - mm - base, mm)
-        f = start[src_s[e]] + k
-        other = f != e
-        e, f = e[other], f[other]
-        if e.size:
-            ue, uf = u_s[e], u_s[f]
-            cos = np.einsum("ij,ij->i", ue, uf)
-            sin = np.sqrt(np.maximum(1.0 - cos**2, 0.0))
-            ok = sin > 1e-9
-            with np.errstate(divide="ignore", invalid="ignore"):
-                t = (s_s[f] - cos * s_s[e]) / sin
-            # a neighbour whose plane passes on or in front of the axis point (t <= 0; for a
-            # collinear one s_k < cos s_e) leaves no face around the axis: the pair is at most
-            # an edge (or off-axis) neighbour, and its gas belongs to the faces beside it
-            closed = np.where(ok, t <= 1e-9 * np.abs(s_s[e]), s_s[f] < cos * s_s[e])
-            if closed.any():
-                best_s[np.unique(e[closed])] = 0.0
-            # only planes nearer than the cap can bound the face
-            near = ok & ~closed & (t < cap_s[e])
-            e, f, t, ue, uf, cos, sin = (
-                e[near],
-                f[near],
-                t[near],
-                ue[near],
-                uf[near],
-                cos[near],
-                sin[near],
-            )
-            if e.size:
-                inplane = (uf - cos[:, None] * ue) / sin[:, None]
-                pe = pair_s[e]
-                # cos(phi_m - phi_k) = cos(phi_m) cos(phi_k) + sin(phi_m) sin(phi_k)
-                ck = np.einsum("ij,ij->i", inplane, p[pe]).astype(np.float32)
-                sk = np.einsum("ij,ij->i", inplane, q[pe]).astype(np.float32)
-                dist = np.multiply.outer(ck, cos_m)
-                dist += np.multiply.outer(sk, sin_m)
-                facing = dist > 1e-6
-                np.divide(t.astype(np.float32)[:, None], dist, out=dist, where=facing)
-                dist[~facing] = np.inf
-                first = np.flatnonzero(np.r_[True, e[1:] != e[:-1]])
-                red = np.minimum.reduceat(dist, first, axis=0)
-                best_s[e[first]] = np.minimum(best_s[e[first]], red)
-        lo = hi
-    best = np.empty_like(best_s)
-    best[order] = best_s
-    face = np.minimum(best[:n_pairs], best[n_pairs:]).astype(float)
-    return np.maximum(face, 0.0)
+    out = np.empty((n_pairs, n_angles))
+    _face_kernel(x, r, i, j, cap, start, nbr, unit, plane, np.cos(phi), np.sin(phi), out)
+    return out
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def _face_kernel(x, r, pi, pj, cap, start, nbr, unit, plane, cos_m, sin_m, out):  # noqa: PLR0913
+    """Fill ``out`` (pairs x angles) for :func:`face_radii`: per pair its in-plane frame, then
+    both directed edges (i -> j over the neighbours of i, j -> i over those of j)."""
+    n_ang = cos_m.size
+    ue = np.empty(3)
+    pv = np.empty(3)
+    qv = np.empty(3)
+    for p in range(pi.size):
+        a, b = pi[p], pj[p]
+        for m in range(n_ang):
+            out[p, m] = np.inf
+        dx = x[b, 0] - x[a, 0]
+        dy = x[b, 1] - x[a, 1]
+        dz = x[b, 2] - x[a, 2]
+        dist = np.sqrt(dx * dx + dy * dy + dz * dz)
+        ax, ay, az = dx / dist, dy / dist, dz / dist
+        # frame (p, q) of the face plane: p = axis x helper, q = axis x p
+        if abs(ax) < 0.9:
+            hx, hy, hz = 1.0, 0.0, 0.0
+        else:
+            hx, hy, hz = 0.0, 1.0, 0.0
+        pv[0] = ay * hz - az * hy
+        pv[1] = az * hx - ax * hz
+        pv[2] = ax * hy - ay * hx
+        norm = np.sqrt(pv[0] ** 2 + pv[1] ** 2 + pv[2] ** 2)
+        pv /= norm
+        qv[0] = ay * pv[2] - az * pv[1]
+        qv[1] = az * pv[0] - ax * pv[2]
+        qv[2] = ax * pv[1] - ay * pv[0]
+        s_ab = (dist * dist + r[a] ** 2 - r[b] ** 2) / (2.0 * dist)
+        empty = False
+        for side in range(2):
+            if side == 0:
+                src, other, s_e, sign = a, b, s_ab, 1.0
+            else:
+                src, other, s_e, sign = b, a, dist - s_ab, -1.0
+            ue[0], ue[1], ue[2] = sign * ax, sign * ay, sign * az
+            for f in range(start[src], start[src + 1]):
+                if nbr[f] == other:
+                    continue
+                cos = ue[0] * unit[f, 0] + ue[1] * unit[f, 1] + ue[2] * unit[f, 2]
+                sin = np.sqrt(max(1.0 - cos * cos, 0.0))
+                s_f = plane[f]
+                if sin <= 1e-9:
+                    # collinear: a nearer plane in front leaves no face around the axis
+                    if s_f < cos * s_e:
+                        empty = True
+                        break
+                    continue
+                t = (s_f - cos * s_e) / sin
+                # a plane on or in front of the axis point: the pair is at most an edge (or
+                # off-axis) neighbour, and its gas belongs to the faces beside it
+                if t <= 1e-9 * abs(s_e):
+                    empty = True
+                    break
+                if t >= cap[p]:  # only planes nearer than the cap can bound the face
+                    continue
+                ck = 0.0
+                sk = 0.0
+                for c in range(3):
+                    inplane = (unit[f, c] - cos * ue[c]) / sin
+                    ck += inplane * pv[c]
+                    sk += inplane * qv[c]
+                for m in range(n_ang):
+                    proj = ck * cos_m[m] + sk * sin_m[m]
+                    if proj > 1e-6:
+                        val = t / proj
+                        if val < out[p, m]:
+                            out[p, m] = val
+            if empty:
+                break
+        if empty:
+            for m in range(n_ang):
+                out[p, m] = 0.0
 
 
 def laplacian(n_nodes: int, i: np.ndarray, j: np.ndarray, h: np.ndarray) -> sparse.csr_matrix:
