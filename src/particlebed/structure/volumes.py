@@ -48,14 +48,16 @@ def sphere_box_volumes(
     vol = np.where(outside, 0.0, full)
     one = (~outside) & (n_cuts == 1)
     if one.any():
+        # one face cuts the sphere: the cap beyond it is lost (vectorised over the spheres)
         idx = np.nonzero(one)[0]
-        for k in idx:
-            ax_lo = np.nonzero(cut_lo[k])[0]
-            if ax_lo.size:
-                vol[k] = full[k] - _below(-d_lo[k, ax_lo[0]], r[k])
-            else:
-                ax = np.nonzero(cut_hi[k])[0][0]
-                vol[k] = _below(d_hi[k, ax], r[k])
+        by_lo = cut_lo[idx].any(axis=1)
+        ax_lo = np.argmax(cut_lo[idx], axis=1)
+        ax_hi = np.argmax(cut_hi[idx], axis=1)
+        vol[idx] = np.where(
+            by_lo,
+            full[idx] - _below(-d_lo[idx, ax_lo], r[idx]),
+            _below(d_hi[idx, ax_hi], r[idx]),
+        )
     many = np.nonzero((~outside) & (n_cuts >= 2))[0]
     if many.size:
         g, w = np.polynomial.legendre.leggauss(n_quad)
