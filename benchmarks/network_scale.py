@@ -1,17 +1,20 @@
 """Speed and memory of the thermal network (particlebed.network) from the paper bed to 10^6 spheres.
 
-    python benchmarks/network_scale.py runs/net_p330/packing.csv --tiles 1x1 5x5 15x15
+    python benchmarks/network_scale.py PACKING --tiles 2x3 12x12 37x37
 
 Large beds are made by tiling the poured bed side by side in x and y (``--tiles NxM``: N x M
 copies, the box grown to N Lx x M Ly; the copies meet where the side walls were, so the seams
 are two wall layers face to face rather than bulk). Each size runs in its own process, so that its
-peak resident memory (ru_maxrss) is its own. Per size: the set-up (reading, pairs, necks, cut-off
-radii) and, per condition, the pair conductances and the Kirchhoff solve for heat along z (the
-solid-only solve, done once, is counted in the set-up). Prints one JSON line per size.
+peak resident memory (ru_maxrss) is its own. Per size: the set-up (pairs, necks,
+Voronoi faces, the near-contact table, bulk and profile shares, the solid-only solve, the first
+condition's conductances and the AMG hierarchy) and, per condition, the pair conductances and
+the Kirchhoff solve for heat along z; wall and process CPU seconds (the machine may be shared:
+the load average at the end is printed too). Prints one JSON line per size.
 """
 
 import argparse
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -44,7 +47,7 @@ def one(path: str, tiles: str, conditions: int) -> dict:
     t1 = time.perf_counter()
     r = network_conductivity(pk, "silica", "N2", temps, 101325.0, directions="z", keep_fields=False)
     wall = time.perf_counter() - t1
-    per = [c.solve_time_s for c in r.cases]
+    per = r.timings_s["conditions_s"]
     return {
         "tiles": tiles,
         "spheres": r.n_spheres,
@@ -52,12 +55,14 @@ def one(path: str, tiles: str, conditions: int) -> dict:
         "contacts": r.n_contacts,
         "read_tile_s": round(t_read, 2),
         "gas_properties_s": round(r.timings_s["gas_properties_s"], 2),
-        "setup_s": round(
-            r.timings_s["pairs_s"] + r.timings_s["table_s"] + r.timings_s["solid_s"], 2
-        ),
+        "setup_s": round(r.timings_s["setup_s"], 2),
+        "setup_cpu_s": round(r.timings_s["setup_cpu_s"], 2),
         "pairs_s": round(r.timings_s["pairs_s"], 2),
+        "regions_s": round(r.timings_s["regions_s"], 2),
         "solid_solve_s": round(r.timings_s["solid_s"], 2),
+        "hierarchy_s": round(r.timings_s["hierarchy_s"], 2),
         "per_condition_s": [round(t, 2) for t in per],
+        "per_condition_cpu_s": [round(t, 2) for t in r.timings_s["conditions_cpu_s"]],
         "solver": r.cases[0].solver,
         "iterations": r.cases[0].iterations,
         "total_s": round(wall, 2),
@@ -66,6 +71,7 @@ def one(path: str, tiles: str, conditions: int) -> dict:
         "flux_imbalance": r.flux_imbalance,
         "peak_rss_GB": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6, 2),
         "memory_estimate_GB": round(estimate_memory_bytes(pk, 0.5) / 1e9, 2),
+        "load_average_1min": os.getloadavg()[0],
     }
 
 

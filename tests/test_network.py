@@ -165,6 +165,21 @@ def test_a_random_packing_conserves_heat_and_its_directions_differ_little():
     assert all(c.k_s_W_mK == 0 for c in r.cases)
 
 
+def test_amg_with_the_set_up_hierarchy_gives_the_direct_solution():
+    """solver="amg": the hierarchy built in the set-up from the first condition's
+    conductances preconditions the conditions (rebuilt where CG's iterations triple), and k
+    agrees with the direct solve to the CG tolerance."""
+    pk = _sc(5)
+    conds = ((300.15, 973.15), (2666.4, 101325.0))
+    amg = network_conductivity(pk, SILICA, "N2", *conds, directions="xz", solver="amg")
+    direct = network_conductivity(pk, SILICA, "N2", *conds, directions="xz", solver="direct")
+    assert amg.timings_s["hierarchy_s"] > 0 and len(amg.timings_s["conditions_s"]) == 4
+    for a, d in zip(amg.cases, direct.cases, strict=True):
+        assert a.solver == "amg" and d.solver == "direct"
+        assert a.k_sg_W_mK == pytest.approx(d.k_sg_W_mK, rel=1e-8)
+        assert 0 < a.iterations < 30
+
+
 def test_compiled_faces_equal_the_former_numpy_faces():
     """The numba face loop (``solver.face_radii``) gives the faces of the vectorised numpy
     implementation it replaced (commit eadd17c, float32 sampling) on a jittered FCC block of

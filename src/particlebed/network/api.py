@@ -34,7 +34,7 @@ import numpy as np
 
 from particlebed.errors import ParameterError, check_range
 from particlebed.network.conductances import PairGeometry, pair_conductances
-from particlebed.network.solver import face_radii, find_pairs, solve_plates
+from particlebed.network.solver import face_radii, find_pairs, prepare_hierarchy, solve_plates
 from particlebed.physics.solid import SolidMaterial, load_material
 from particlebed.structure.packing import Packing
 
@@ -113,8 +113,12 @@ class NetworkFields:
 class NetworkResult:
     """The network of one packing and all its cases. ``timings_s``: ``gas_properties_s``,
     ``pairs_s`` (pairs, necks, Voronoi faces), ``table_s`` (the near-contact table, once per
-    process), ``solid_s`` (the solid-only solves), ``setup_s`` (their sum), ``conditions_s``
-    (wall seconds per (T0, P), all directions), ``cases_s`` and ``total_s``."""
+    process), ``regions_s`` (bulk and profile shares), ``solid_s`` (the solid-only solves),
+    ``hierarchy_s`` (the first condition's pair conductances with the outer film's nodes, and
+    the AMG hierarchies), ``setup_s`` (their sum), ``conditions_s``
+    (wall seconds per (T0, P), all directions), ``cases_s`` and ``total_s``; process CPU
+    seconds (all threads) of the set-up and per condition: ``setup_cpu_s``,
+    ``conditions_cpu_s``."""
 
     n_spheres: int
     n_pairs: int
@@ -325,7 +329,7 @@ def network_conductivity(
     }
     timings["gas_properties_s"] = time.perf_counter() - t0
     # --- geometry (condition independent)
-    t0 = time.perf_counter()
+    t0, c_setup = time.perf_counter(), time.process_time()
     geom = pair_geometry(pk, mat, max_gap_D=max_gap_D, cutoff=cutoff)
     timings["pairs_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
@@ -334,7 +338,9 @@ def network_conductivity(
     _interpolators()  # the near-contact table, refined once per process
     timings["table_s"] = time.perf_counter() - t0
     say(f"{pk.n_particles} spheres, {geom.n_pairs} pairs ({int(geom.contact.sum())} contacts)")
+    t0 = time.perf_counter()
     regions = _regions(pk, plate_D, bulk_D)
+    timings["regions_s"] = time.perf_counter() - t0
     d = pk.mean_diameter_m
 
     # --- solid only (linear in k_s: one solve per direction serves every T)
@@ -346,12 +352,35 @@ def network_conductivity(
         solid[name] = sol
     timings["solid_s"] = time.perf_counter() - t0
 
+    # --- what every condition shares: the outer film's nodes (cached per geometry) and, for
+    # systems solved by AMG, one hierarchy per direction, built from the first condition's
+    # conductances (the graph is the same for every condition with gas; CG rebuilds it only
+    # if its iterations triple)
+    t0 = time.perf_counter()
+    amg_cache: dict[str, dict] = {name: {} for name in dirs}
+    conductances_first = None
+    if interfaces:
+        gi = interfaces[(temps[0], press[0])]
+        conductances_first = pair_conductances(
+            geom,
+            mat.conductivity(temps[0] + 0.5),
+            gi.state.conductivity_W_mK,
+            gi.jump_distance_m,
+            gas_model=gas_model,
+        )
+        for name in dirs:
+            low, high = _plates(pk, regions, AXES[name])
+            h = conductances_first.total_W_K
+            prepare_hierarchy(pk.n_particles, geom.i, geom.j, h, low, high, solver, amg_cache[name])
+    timings["hierarchy_s"] = time.perf_counter() - t0
+    timings["setup_cpu_s"] = time.process_time() - c_setup
+
     cases: list[NetworkCase] = []
-    amg_cache: dict[str, dict] = {}
     fields_t: dict[str, np.ndarray] = {}
     fields_q: dict[str, np.ndarray] = {}
     first_h = None
     condition_s: list[float] = []
+    condition_cpu_s: list[float] = []
     t0 = time.perf_counter()
     for T in temps:
         tm = T + 0.5
@@ -362,11 +391,15 @@ def network_conductivity(
             kg = gi.state.conductivity_W_mK
             g = gi.jump_distance_m
             tc = t_cond = time.perf_counter()
-            cond = pair_conductances(geom, ks, kg, g, gas_model=gas_model)
+            c_cond = time.process_time()
+            if T == temps[0] and P == press[0] and conductances_first is not None:
+                cond = conductances_first  # made in the set-up
+            else:
+                cond = pair_conductances(geom, ks, kg, g, gas_model=gas_model)
             for name in dirs:
                 axis = AXES[name]
                 sol = _solve_direction(
-                    pk, geom, cond.total_W_K, regions, axis, solver, amg_cache.setdefault(name, {})
+                    pk, geom, cond.total_W_K, regions, axis, solver, amg_cache[name]
                 )
                 s_sol = solid[name]
                 k_s = ks * s_sol["k"]
@@ -413,8 +446,12 @@ def network_conductivity(
                     fields_q[name] = cond.total_W_K * np.nan_to_num(temp[geom.i] - temp[geom.j])
                 tc = time.perf_counter()
             condition_s.append(time.perf_counter() - t_cond)
+            condition_cpu_s.append(time.process_time() - c_cond)
     timings["conditions_s"] = condition_s
-    timings["setup_s"] = timings["pairs_s"] + timings["table_s"] + timings["solid_s"]
+    timings["conditions_cpu_s"] = condition_cpu_s
+    timings["setup_s"] = sum(
+        timings[k] for k in ("pairs_s", "table_s", "regions_s", "solid_s", "hierarchy_s")
+    )
     timings["cases_s"] = time.perf_counter() - t0
     timings["total_s"] = time.perf_counter() - t_start
     fields = None
@@ -617,12 +654,20 @@ def _dipoles(pk, geom, h, temp, axis) -> np.ndarray:
     return np.bincount(geom.i, half, n) + np.bincount(geom.j, half, n)
 
 
+def _plates(pk: Packing, regions: dict, axis: int) -> tuple[np.ndarray, np.ndarray]:
+    """The spheres of the cold and the hot plate along ``axis`` (centres within the plate
+    thickness of the bed's ends)."""
+    x = pk.positions_m
+    low = np.flatnonzero(x[:, axis] < regions["lo"][axis] + regions["plate"])
+    high = np.flatnonzero(x[:, axis] > regions["hi"][axis] - regions["plate"])
+    return low, high
+
+
 def _solve_direction(pk, geom, h, regions, axis, method, cache=None) -> dict:
     """Plates along ``axis``, the solve, the whole-bed and the bulk k (``cache``: kept per
     direction by the caller, for the AMG hierarchy)."""
     x = pk.positions_m
-    low = np.flatnonzero(x[:, axis] < regions["lo"][axis] + regions["plate"])
-    high = np.flatnonzero(x[:, axis] > regions["hi"][axis] - regions["plate"])
+    low, high = _plates(pk, regions, axis)
     sol = solve_plates(pk.n_particles, geom.i, geom.j, h, low, high, method, cache)
     length = float(x[high, axis].mean() - x[low, axis].mean())
     others = [k for k in range(3) if k != axis]

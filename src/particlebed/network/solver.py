@@ -227,26 +227,15 @@ class PlateSolution:
         return abs(self.heat_in_W_K - self.heat_out_W_K) / abs(self.heat_in_W_K)
 
 
-def solve_plates(
-    n_nodes: int,
-    i: np.ndarray,
-    j: np.ndarray,
-    h: np.ndarray,
-    low: np.ndarray,
-    high: np.ndarray,
-    method: str = "auto",
-    cache: dict | None = None,
-) -> PlateSolution:
-    """Kirchhoff's laws on the graph with the ``low`` nodes at 0 and the ``high`` nodes at 1.
-
-    ``method``: ``"direct"``, ``"amg"`` or ``"auto"`` (direct up to :data:`DIRECT_LIMIT`
-    unknowns). Only the parts of the graph (over pairs with H > 0) that join both plates are
-    solved; the others carry no heat (NaN temperature, or the plate's where they touch one).
-    ``cache``: a dict kept by the caller per graph and direction, to reuse the AMG hierarchy
-    over conditions (:func:`_amg_solve`)."""
+def _reduced_system(
+    n_nodes: int, i: np.ndarray, j: np.ndarray, h: np.ndarray, low: np.ndarray, high: np.ndarray
+) -> dict:
+    """The free unknowns of :func:`solve_plates`: the parts of the graph (pairs with H > 0)
+    that join both plates, their matrix ``a`` and right-hand side ``b`` (high plate at 1), the
+    live pairs and the temperatures known without a solve (plates, one-plate parts; NaN
+    elsewhere)."""
     from scipy.sparse.csgraph import connected_components
 
-    t0 = time.perf_counter()
     live = h > 0
     li, lj, lh = i[live], j[live], h[live]
     adj = sparse.coo_matrix((np.ones(li.size), (li, lj)), shape=(n_nodes, n_nodes))
@@ -263,31 +252,83 @@ def solve_plates(
     temp[is_low] = 0.0
     temp[is_high] = 1.0
     free = active & ~is_low & ~is_high
-    n_free = int(free.sum())
+    sys = dict(li=li, lj=lj, lh=lh, is_low=is_low, is_high=is_high, temp=temp, joined=both.size > 0)
+    sys["idx"] = np.flatnonzero(free)
+    if both.size and sys["idx"].size:
+        lap = laplacian(n_nodes, li, lj, lh)
+        idx = sys["idx"]
+        sys["a"] = lap[idx][:, idx].tocsr()
+        sys["b"] = -(lap[idx][:, np.flatnonzero(is_high)] @ np.ones(int(is_high.sum())))
+    return sys
+
+
+def _method(method: str, n_free: int) -> str:
+    return method if method != "auto" else ("direct" if n_free <= DIRECT_LIMIT else "amg")
+
+
+def prepare_hierarchy(
+    n_nodes: int,
+    i: np.ndarray,
+    j: np.ndarray,
+    h: np.ndarray,
+    low: np.ndarray,
+    high: np.ndarray,
+    method: str = "auto",
+    cache: dict | None = None,
+) -> bool:
+    """Build the AMG hierarchy of the system :func:`solve_plates` would solve with these
+    conductances into ``cache`` (for the later conditions of the same graph and direction),
+    when that system goes to AMG; returns whether it built one."""
+    if cache is None:
+        return False
+    sys = _reduced_system(n_nodes, i, j, h, low, high)
+    if "a" not in sys or _method(method, sys["idx"].size) != "amg":
+        return False
+    _hierarchy(_jacobi_scaled(sys["a"])[0], cache)
+    return True
+
+
+def solve_plates(
+    n_nodes: int,
+    i: np.ndarray,
+    j: np.ndarray,
+    h: np.ndarray,
+    low: np.ndarray,
+    high: np.ndarray,
+    method: str = "auto",
+    cache: dict | None = None,
+) -> PlateSolution:
+    """Kirchhoff's laws on the graph with the ``low`` nodes at 0 and the ``high`` nodes at 1.
+
+    ``method``: ``"direct"``, ``"amg"`` or ``"auto"`` (direct up to :data:`DIRECT_LIMIT`
+    unknowns). Only the parts of the graph (over pairs with H > 0) that join both plates are
+    solved; the others carry no heat (NaN temperature, or the plate's where they touch one).
+    ``cache``: a dict kept by the caller per graph and direction, to reuse the AMG hierarchy
+    over conditions (:func:`_amg_solve`, :func:`prepare_hierarchy`)."""
+    t0 = time.perf_counter()
+    sys = _reduced_system(n_nodes, i, j, h, low, high)
+    li, lj, lh, temp = sys["li"], sys["lj"], sys["lh"], sys["temp"]
+    is_low, is_high = sys["is_low"], sys["is_high"]
     iterations = 0
     used = "none"
-    if both.size and n_free:
-        lap = laplacian(n_nodes, li, lj, lh)
-        idx = np.flatnonzero(free)
-        a = lap[idx][:, idx].tocsr()
-        b = -(lap[idx][:, np.flatnonzero(is_high)] @ np.ones(int(is_high.sum())))
-        del lap
-        used = method if method != "auto" else ("direct" if n_free <= DIRECT_LIMIT else "amg")
+    if "a" in sys:
+        idx = sys["idx"]
+        used = _method(method, idx.size)
         if used == "direct":
             from scipy.sparse.linalg import splu
 
             # symmetric mode with a minimum-degree ordering of A + A^T: 2x faster than
             # spsolve's default (COLAMD) on these graphs
             lu = splu(
-                a.tocsc(),
+                sys["a"].tocsc(),
                 permc_spec="MMD_AT_PLUS_A",
                 diag_pivot_thresh=0.0,
                 options={"SymmetricMode": True},
             )
-            temp[idx] = lu.solve(b)
+            temp[idx] = lu.solve(sys["b"])
         else:
-            temp[idx], iterations = _amg_solve(a, b, cache)
-    elif both.size:
+            temp[idx], iterations = _amg_solve(sys["a"], sys["b"], cache)
+    elif sys["joined"]:
         used = "direct"
     # heat out of the hot plate and into the cold one over the pairs that cross them
     dt = np.nan_to_num(temp[lj] - temp[li])
@@ -297,33 +338,45 @@ def solve_plates(
     return PlateSolution(temp, heat_in, heat_out, used, iterations, time.perf_counter() - t0)
 
 
+def _jacobi_scaled(a: sparse.csr_matrix) -> tuple[sparse.csr_matrix, np.ndarray]:
+    """D^-1/2 A D^-1/2 and D^-1/2 (the hierarchy stays well conditioned when conductances
+    span decades)."""
+    dinv = 1.0 / np.sqrt(a.diagonal())
+    scale = sparse.diags(dinv)
+    return (scale @ a @ scale).tocsr(), dinv
+
+
+def _hierarchy(s: sparse.csr_matrix, cache: dict | None):
+    """Smoothed-aggregation hierarchy of ``s``, stored in ``cache`` (with its size)."""
+    import pyamg
+
+    # local (Gershgorin) weighting of the prolongation smoother: no spectral-radius
+    # estimate, 3x cheaper set-up for the same iterations on these graphs
+    ml = pyamg.smoothed_aggregation_solver(
+        s, symmetry="hermitian", max_coarse=500, smooth=("jacobi", {"weighting": "local"})
+    )
+    if cache is not None:
+        cache.update(n=s.shape[0], ml=ml, iterations=None)
+    return ml
+
+
 def _amg_solve(
     a: sparse.csr_matrix, b: np.ndarray, cache: dict | None = None
 ) -> tuple[np.ndarray, int]:
     """CG preconditioned by pyamg smoothed aggregation (symmetric positive definite system).
 
     With ``cache`` (a dict kept by the caller for one graph and direction), the hierarchy of
-    the first condition preconditions the later ones (the graph is the same, only the
-    conductances change); it is rebuilt when CG needs more than three times the iterations
-    it needed when it was built."""
-    import pyamg
+    the first condition (or the one :func:`prepare_hierarchy` built) preconditions the later
+    ones (the graph is the same, only the conductances change); it is rebuilt when CG needs
+    more than three times the iterations it needed first."""
     from pyamg.krylov import cg
 
-    # Jacobi scaling keeps the hierarchy well conditioned when conductances span decades
-    dinv = 1.0 / np.sqrt(a.diagonal())
-    scale = sparse.diags(dinv)
-    s = (scale @ a @ scale).tocsr()
+    s, dinv = _jacobi_scaled(a)
     ml = None
     if cache is not None and cache.get("n") == s.shape[0]:
         ml = cache.get("ml")
     if ml is None:
-        # local (Gershgorin) weighting of the prolongation smoother: no spectral-radius
-        # estimate, 3x cheaper set-up for the same iterations on these graphs
-        ml = pyamg.smoothed_aggregation_solver(
-            s, symmetry="hermitian", max_coarse=500, smooth=("jacobi", {"weighting": "local"})
-        )
-        if cache is not None:
-            cache.update(n=s.shape[0], ml=ml, iterations=None)
+        ml = _hierarchy(s, cache)
     residuals: list[float] = []
     y, _ = cg(s, b * dinv, tol=CG_RTOL, maxiter=500, M=ml.aspreconditioner(), residuals=residuals)
     its = max(len(residuals) - 1, 0)
