@@ -52,6 +52,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="cube edge in D (default 4 for a packing; for a lattice, one cell)",
     )
     p.add_argument(
+        "--cubes",
+        default="1",
+        help="non-overlapping cubes of the packing to solve and average, 1 to 64 (default 1: "
+        "the central cube); prints each cube and the mean +- sample standard deviation",
+    )
+    p.add_argument(
         "--volume-fraction",
         help="lattice without contacts at this solid fraction (verification mode)",
     )
@@ -109,8 +115,18 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Parse the options, call :func:`particlebed.conduction.solve_cube`, write and print."""
+    """Parse the options, call :func:`particlebed.conduction.solve_cube` (or
+    :func:`~particlebed.conduction.solve_cubes` for ``--cubes N``), write and print."""
     from particlebed.conduction import solve_cube
+    from particlebed.conduction.api import check_cubes
+
+    n_cubes = check_cubes(parse_integer(args.cubes, "cubes"))
+    if n_cubes > 1:
+        if args.lattice:  # a lattice cell is exact: refused
+            check_cubes(n_cubes, {"structure": args.lattice})
+        if args.centre is not None:
+            raise ParameterError("centre", " ".join(args.centre), "none with --cubes > 1")
+        return _run_cubes(args, n_cubes)
     from particlebed.io.atomic import write_json
 
     neck = args.neck if args.neck in ("jkr", "dem") else parse_number(args.neck, "neck")
@@ -170,6 +186,81 @@ def run(args: argparse.Namespace) -> int:
                 f"k_sg = {c.k_sg_W_mK:.5g}  k_s = {c.k_s_W_mK:.5g}  k_g = {c.k_g_W_mK:.5g} W/m K"
                 f"  (flux imbalance {c.flux_imbalance:.1e})"
             )
+    return 0
+
+
+def _run_cubes(args: argparse.Namespace, n_cubes: int) -> int:
+    """``--cubes N`` on a packing: each cube solved (its fields in ``--out``/cube_K/), printed,
+    and the mean +- sample standard deviation over the cubes."""
+    from particlebed.conduction import solve_cubes
+    from particlebed.io.atomic import write_json
+
+    neck = args.neck if args.neck in ("jkr", "dem") else parse_number(args.neck, "neck")
+    temps = list_of(parse_temperature)(args.temperature, "temperature")
+    press = list_of(parse_pressure)(args.pressure, "pressure")
+    packing_path = _packing_source(args)
+    if args.out:
+        from particlebed.io.paths import check_output_dir
+
+        check_output_dir(args.out, "out")
+    rk = None
+    if not args.no_kapitza and args.interface_resistance is not None:
+        rk = parse_number(args.interface_resistance, "interface_resistance")
+
+    def solved(k: int, solution) -> None:
+        if args.out:
+            from particlebed.visuals.conduction import write_cube_fields
+
+            write_cube_fields(Path(args.out) / f"cube_{k}", solution)
+
+    res = solve_cubes(
+        packing_path,
+        args.solid,
+        args.gas,
+        temps,
+        press,
+        cubes=n_cubes,
+        edge_D=4.0 if args.edge is None else parse_number(args.edge, "edge"),
+        neck=neck,
+        resolution=args.resolution,
+        vacuum=args.vacuum,
+        k_s_W_mK=None if args.ks is None else parse_number(args.ks, "ks"),
+        k_g_W_mK=None if args.kg is None else parse_number(args.kg, "kg"),
+        kapitza_resistance_m2K_W=rk,
+        gas_model=args.gas_model,
+        contacts=args.contacts,
+        on_solution=solved,
+    )
+    d = res.to_dict()
+    from particlebed.provenance import provenance
+
+    d["provenance"] = provenance()
+    if args.out:
+        write_json(Path(args.out) / "result.json", d)
+    if args.json:
+        emit(d, True)
+        return 0
+    for k, (r, c) in enumerate(zip(res.cubes, res.centres_m, strict=True)):
+        at = ", ".join(f"{v * 1e3:.4g}" for v in c)
+        print(
+            f"cube {k + 1} of {res.n_cubes} at ({at}) mm: {r.n_spheres} spheres, "
+            f"{r.n_contacts} necks, solid fraction {r.solid_fraction:.4f}, "
+            f"{r.n_elements} tetrahedra"
+        )
+        for case in r.cases:
+            print(
+                f"  T0 = {case.temperature_K:.2f} K  P = {case.pressure_Pa:.6g} Pa  "
+                f"k_sg = {case.k_sg_W_mK:.5g}  k_s = {case.k_s_W_mK:.5g}  "
+                f"k_g = {case.k_g_W_mK:.5g} W/m K  (flux imbalance {case.flux_imbalance:.1e})"
+            )
+    print(f"mean of {res.n_cubes} cubes +- sample standard deviation:")
+    for st in res.statistics:
+        print(
+            f"  T0 = {st.temperature_K:.2f} K  P = {st.pressure_Pa:.6g} Pa  "
+            f"k_sg = {st.k_sg_W_mK:.5g} +- {st.k_sg_std_W_mK:.2g}  "
+            f"k_s = {st.k_s_W_mK:.5g} +- {st.k_s_std_W_mK:.2g}  "
+            f"k_g = {st.k_g_W_mK:.5g} +- {st.k_g_std_W_mK:.2g} W/m K"
+        )
     return 0
 
 

@@ -1,17 +1,22 @@
 """Finite-element conduction through a cube of the bed (paper section II.C).
 
 The public entry point is :func:`conductivity` (a packing, a packing file or a lattice in;
-k_sg, k_s, k_g out); :func:`solve_cube` also returns the cube and the solved problem. The
-steps are public too: ``geometry`` (the cube and its necks), ``mesh`` (gmsh), ``solver``
-(scikit-fem + pyamg), ``study`` (the conditions of one cube, :func:`cube_conductivity`).
+k_sg, k_s, k_g out); :func:`solve_cube` also returns the cube and the solved problem; with
+``cubes=N`` (or :func:`solve_cubes`) N non-overlapping cubes of a packing are solved and
+averaged. The steps are public too: ``geometry`` (the cube and its necks), ``mesh`` (gmsh),
+``solver`` (scikit-fem + pyamg), ``study`` (the conditions of one cube,
+:func:`cube_conductivity`).
 """
 
 from particlebed.conduction.api import (
     CubeSolution,
+    CubesResult,
+    CubeStatistics,
     LatticeSpec,
     conductivity,
     cube_geometry,
     solve_cube,
+    solve_cubes,
 )
 from particlebed.conduction.study import ConductivityCase, ConductivityResult, cube_conductivity
 
@@ -19,9 +24,12 @@ __all__ = [
     "ConductivityCase",
     "ConductivityResult",
     "CubeSolution",
+    "CubeStatistics",
+    "CubesResult",
     "LatticeSpec",
     "conductivity",
     "cube_conductivity",
     "cube_geometry",
     "solve_cube",
+    "solve_cubes",
 ]

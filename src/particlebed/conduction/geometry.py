@@ -9,8 +9,12 @@ whose intersection circle has exactly that radius. Pairs that do not touch keep 
 widened to at least ``min_gap_D`` D so that the mesh need not resolve arbitrarily thin films.
 The cube is then shifted by up to ``max_shift_D`` D (in a few trial steps) to avoid faces that
 graze a sphere or cut through a neck, both of which make slivers.
+
+:func:`cube_centres` gives the centres of several non-overlapping cubes of one bed (a grid in
+the region the cube may take, the middle-most first), for averaging over a bed.
 """
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -205,6 +209,7 @@ def cube_from_packing(
 
     ``centre_m`` defaults to the middle of the bed: the lateral centre of the box and the middle
     height between ``wall_margin_D`` above the floor and ``wall_margin_D`` below the free surface.
+    :func:`cube_centres` places several non-overlapping cubes in the same region.
     ``neck`` is ``"jkr"`` (zero-load JKR radius at the real modulus), ``"dem"`` (the geometric
     intersection left by the DEM) or a number (neck radius / R).
     """
@@ -283,6 +288,96 @@ def cube_from_packing(
         surrounding_centres_D=xs - lo,
         surrounding_radii_D=rs.copy(),
     )
+
+
+#: Gap between neighbouring cubes of :func:`cube_centres`, D: :func:`cube_from_packing` may
+#: shift a cube by up to its ``max_shift_D`` (0.1 D) along each axis to keep its faces off the
+#: spheres and necks, so cubes laid 0.2 D apart never overlap.
+CUBE_GAP_D = 0.2
+
+
+def cube_grid(
+    extent_D: Sequence[float], edge_D: float, gap_D: float = CUBE_GAP_D
+) -> tuple[int, ...]:
+    """Cubes of edge ``edge_D`` that fit side by side, ``gap_D`` apart, along each axis of a
+    region of ``extent_D`` (D per axis; a negative extent holds none)."""
+    pitch = edge_D + gap_D
+    return tuple(max(0, int(np.floor((e + gap_D) / pitch + 1e-12))) for e in extent_D)
+
+
+def cube_centres(
+    packing: Packing,
+    edge_D: float,
+    n: int,
+    wall_margin_D: float = 2.0,
+    gap_D: float = CUBE_GAP_D,
+) -> np.ndarray:
+    """Centres (m, an ``n`` x 3 array) of ``n`` non-overlapping cubes of edge ``edge_D`` D in
+    ``packing``, for :func:`cube_from_packing`'s ``centre_m``.
+
+    The allowed region is the one :func:`cube_from_packing` enforces: ``wall_margin_D`` from the
+    side walls and the floor and below the free surface. A grid of as many cubes as fit in it,
+    ``gap_D`` apart (:data:`CUBE_GAP_D`: a cube may still be shifted by 0.1 D), is centred in
+    the region, and its cubes are taken in a fixed order: the one nearest the middle first,
+    then each time the one farthest from those taken (ties: nearer the middle, then lower x,
+    y, z), so that any first ``n`` are spread over the bed and a larger ``n`` adds cubes
+    without moving the first ones. ``n = 1`` is the bed's central cube, the default cube of
+    :func:`cube_from_packing` to the last bit (the grid's first cube whenever the grid has an
+    odd number of cubes along every axis; with an even number the middle is between cubes).
+
+    Raises :class:`ParameterError` naming ``cubes`` and the most that fit when ``n`` cubes do
+    not fit (``cube`` when not even one does).
+    """
+    from particlebed.structure.analysis import free_surface_height
+
+    d = packing.mean_diameter_m
+    box_m = np.array(packing.box_m, float)
+    zs_m = free_surface_height(packing)
+    # the region's middle in m exactly as cube_from_packing computes its default (halving is
+    # exact, so (L / 2) / d == (L / d) / 2 to the last bit)
+    middle_m = np.array([box_m[0] / 2, box_m[1] / 2, zs_m / 2])
+    extent = np.array([box_m[0] / d, box_m[1] / d, zs_m / d]) - 2 * wall_margin_D
+    counts = cube_grid(extent, edge_D, gap_D)
+    bed = f"{box_m[0] / d:.3g} x {box_m[1] / d:.3g} x {zs_m / d:.3g} D"
+    if min(counts) == 0:
+        raise ParameterError(
+            "cube",
+            f"edge {edge_D:g} D",
+            f"a cube at least {wall_margin_D:g} D from the walls and the free surface (bed {bed})",
+        )
+    most = int(np.prod(counts))
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 1 <= n <= most:
+        raise ParameterError(
+            "cubes",
+            n,
+            f"an integer from 1 to {most} (a grid of {' x '.join(map(str, counts))} "
+            f"non-overlapping cubes of {edge_D:g} D, {gap_D:g} D apart, fits at least "
+            f"{wall_margin_D:g} D from the walls, the floor and the free surface of this bed, "
+            f"{bed})",
+        )
+    if n == 1:
+        return middle_m[None, :]
+    # doubled offsets from the middle, in pitches: integers, so every comparison is exact
+    grid = np.stack(
+        np.meshgrid(*[2 * np.arange(c) - (c - 1) for c in counts], indexing="ij"), -1
+    ).reshape(-1, 3)
+    order = _spread_order(grid, n)
+    return middle_m + grid[order] * (0.5 * (edge_D + gap_D) * d)
+
+
+def _spread_order(points: np.ndarray, n: int) -> list[int]:
+    """Indices of ``n`` of the integer ``points``: the one nearest the origin first, then each
+    time the one farthest from those taken; ties to the one nearer the origin, then the first
+    in ``points``' (lexicographic) order."""
+    norm = (points**2).sum(axis=1)
+    order = [int(np.argmin(norm))]  # argmin: the first of equals
+    nearest = ((points - points[order[0]]) ** 2).sum(axis=1)
+    for _ in range(n - 1):
+        # largest distance to the chosen ones, then smallest norm, then first index
+        pick = int(np.lexsort((np.arange(len(points)), norm, -nearest))[0])
+        order.append(pick)
+        nearest = np.minimum(nearest, ((points - points[pick]) ** 2).sum(axis=1))
+    return order
 
 
 def _shifts(max_shift: float) -> list[np.ndarray]:
