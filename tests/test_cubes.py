@@ -103,15 +103,15 @@ def test_too_many_cubes_and_lattices_are_refused_before_meshing(monkeypatch):
         cube_centres(bed, 3.0, 1)  # not even one fits
 
 
-def _fake_solve(geom, material, gas, temps, press, resolution=None, **kwargs):
+def _fake_solve(geom, material, gas, temps=(), press=(), resolution=None, conditions=None, **kw):
     """A stand-in for cube_conductivity: k from the cube's place and necks, no mesh."""
     from particlebed.conduction import ConductivityCase
 
-    k_s = 0.001 * len(geom.contacts) + 1e-3 * geom.cube_origin_m[2] / geom.diameter_m
+    x, y, z = np.array(geom.cube_origin_m) / geom.diameter_m
+    k_s = 0.001 * len(geom.contacts) + 1e-3 * (x + 2 * y + 4 * z)
     cases = [
         ConductivityCase(T, P, k_s + 1e-6 * P, k_s, 1e-6 * P, 1.0, 0.02, None, 0.0, 1, 0.0)
-        for T in temps
-        for P in press
+        for T, P in conditions or [(T, P) for T in temps for P in press]
     ]
     n = len(geom.radii_D)
     args = ("packing", geom.diameter_m, geom.edge_m, 0.5, n, len(geom.contacts), 0.0, 0.0)
@@ -160,3 +160,227 @@ def test_conductivity_cli_prints_each_cube_and_the_mean(coarse, tmp_path, capsys
     assert (tmp_path / "out" / "cube_1" / "temperature.vtu").is_file()
     assert "cube 1 of 2" in out and "cube 2 of 2" in out and "mean of 2 cubes" in out
     assert f"k_sg = {d['k_sg_W_mK']:.5g} +- {d['k_sg_std_W_mK']:.2g}" in out
+
+
+# ---------------------------------------------------------------- run / reproduce --cubes
+STUDY = """
+[bed]
+diameter_m = "330um"
+[conditions]
+temperatures_K = ["27C"]
+pressures_Pa = ["20torr", "760torr"]
+[conduction]
+structures = ["dem", "sc"]
+edge_D = 1.2
+sc_cells = 1
+vacuum_row = true
+[dem]
+n_particles = 441
+box_D = [7, 7, 12]
+"""
+
+
+@pytest.fixture
+def stubbed(monkeypatch):
+    """run_study without a pour or a mesh: the bed is a jittered 7 x 7 x 9 grid of spheres
+    (room for 2 x 2 x 3 cubes of 1.2 D: the middle lies between cubes), every 'mesh' is a
+    marker file and every solve :func:`_fake_solve`. Returns the list of solved cubes' origins
+    (D), one entry per solve."""
+    import types
+
+    import particlebed.conduction.mesh as mesh_module
+    import particlebed.conduction.study as conduction_study
+    import particlebed.io.mesh_cache as mesh_cache
+    import particlebed.study as st
+    from particlebed.io.atomic import write_json
+    from particlebed.io.packing import write_csv
+
+    solved = []
+
+    def pour(dem_config, out, material=None, progress=None, announce=None, note=None):
+        folder = out / f"packing_330um_s{dem_config.seed}"
+        if not (folder / "summary.json").is_file():
+            folder.mkdir(parents=True)
+            bed = _bed(7, 7, 9, box_z=12.0, jitter=0.02)
+            write_csv(bed, folder / "packing.csv")
+            density = {"bulk_packing_density": 0.55, "bed_packing_density": 0.5}
+            write_json(folder / "summary.json", {**density, "coordination_number": 5.0})
+        return folder
+
+    def solve(geom, material, gas, mesh=None, conditions=(), on_case=None, **kwargs):
+        solved.append(tuple(np.round(np.array(geom.cube_origin_m) / geom.diameter_m, 6)))
+        result, _ = _fake_solve(geom, material, gas, conditions=conditions)
+        for c in result.cases:
+            on_case(c)
+        return types.SimpleNamespace(timings_s={"solves": 0.0}, to_dict=result.to_dict), None
+
+    monkeypatch.setattr(st, "ensure_packing", pour)
+    monkeypatch.setattr(conduction_study, "cube_conductivity", solve)
+    monkeypatch.setattr(
+        mesh_module, "build_mesh", lambda geom, res: types.SimpleNamespace(n_elements=7)
+    )
+    monkeypatch.setattr(mesh_cache, "save_mesh", lambda mesh, path, key: path.write_text(key))
+    monkeypatch.setattr(mesh_cache, "load_mesh", lambda path, key: None)
+    return solved
+
+
+def _case(out, cube: int) -> dict:
+    """The stored 27 C, 760 Torr case of DEM cube ``cube`` (0: no index in the name)."""
+    import re
+
+    name = re.compile(rf"dem_330um_s\d+{f'_c{cube}' if cube else ''}_300.15K_101325Pa.json")
+    (path,) = [p for p in out.glob("cases/dem_*.json") if name.fullmatch(p.name)]
+    return json.loads(path.read_text())
+
+
+def _results(out):
+    import csv
+
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    return {(r["structure"], round(float(r["pressure_Pa"]), 2)): r for r in rows}
+
+
+def test_run_cubes_rows_are_the_mean_and_spread_of_their_cases(stubbed, tmp_path, capsys):
+    """`run --cubes 3`: one row per (structure, T, P), the DEM rows the mean of the three
+    cubes' case files with their sample standard deviations and n_cubes; the SC rows one cell
+    (NaN std, null in results.json); cubes stored under their own names."""
+    cfg = tmp_path / "bed.toml"
+    cfg.write_text(STUDY)
+    out = tmp_path / "out"
+    assert main(["run", str(cfg), "--out", str(out), "--cubes", "3"]) == 0
+    assert len(stubbed) == 4  # three DEM cubes and the SC cell
+    rows = _results(out)
+    assert len(rows) == 6  # (dem, sc) x (20, 760 Torr, vacuum)
+    cases = [_case(out, k) for k in range(3)]
+    k = np.array([c["k_sg_W_mK"] for c in cases])
+    gas = rows[("dem", 101325.0)]
+    assert int(gas["n_cubes"]) == 3 and len(set(k)) == 3
+    assert float(gas["k_sg_W_mK"]) == pytest.approx(k.mean(), rel=1e-9)
+    assert float(gas["k_sg_std_W_mK"]) == pytest.approx(k.std(ddof=1), rel=1e-6)
+    assert float(gas["k_eff_std_W_mK"]) == pytest.approx(k.std(ddof=1), rel=1e-6)
+    assert float(gas["k_s_std_W_mK"]) > 0 and float(gas["k_g_std_W_mK"]) >= 0
+    assert int(gas["n_elements"]) == 21  # the cubes' total
+    vacuum = [r for (s, p), r in rows.items() if s == "dem" and p < 2]
+    assert int(vacuum[0]["n_cubes"]) == 3 and float(vacuum[0]["k_sg_std_W_mK"]) > 0
+    sc = rows[("sc", 101325.0)]
+    assert int(sc["n_cubes"]) == 1 and sc["k_eff_std_W_mK"] == "nan"
+    (sc_json,) = [
+        r
+        for r in json.loads((out / "results.json").read_text())
+        if r["structure"] == "sc"
+        if r["pressure_Pa"] > 1e5
+    ]
+    assert sc_json["k_eff_std_W_mK"] is None and sc_json["n_cubes"] == 1
+    assert "cubes" not in cases[0]["inputs"]["study"]  # one-cube keys as before --cubes
+    assert "mean of 3 non-overlapping cubes" in (out / "report.md").read_text()
+    assert (out / "fig6_contributions.png").is_file()
+
+
+def test_a_rerun_with_another_number_of_cubes_uses_exactly_its_cubes(stubbed, tmp_path, capsys):
+    """3 cubes, then 2 (both reused, the third's files not read), then 1: the central cube,
+    which is not the grid's first here, is solved again and the row is its own value."""
+    cfg = tmp_path / "bed.toml"
+    cfg.write_text(STUDY.replace('["dem", "sc"]', '["dem"]'))
+    out = tmp_path / "out"
+    assert main(["run", str(cfg), "--out", str(out), "--cubes", "3"]) == 0
+    three = list(stubbed)
+    k = [_case(out, i)["k_sg_W_mK"] for i in range(3)]
+    capsys.readouterr()
+    assert main(["run", str(cfg), "--out", str(out), "--cubes", "2"]) == 0
+    err = capsys.readouterr().err
+    assert stubbed == three  # nothing solved again
+    assert "dem cube 2/2: reused 2 of 2 conditions" in err
+    gas = _results(out)[("dem", 101325.0)]
+    assert int(gas["n_cubes"]) == 2
+    assert float(gas["k_sg_W_mK"]) == pytest.approx((k[0] + k[1]) / 2, rel=1e-9)
+
+    assert main(["run", str(cfg), "--out", str(out)]) == 0  # --cubes 1: the central cube
+    err = capsys.readouterr().err
+    assert len(stubbed) == 4 and stubbed[-1] not in three  # a cube of its own, solved now
+    assert "dem: 2 stored conditions had other inputs, solved again" in err
+    gas = _results(out)[("dem", 101325.0)]
+    assert int(gas["n_cubes"]) == 1 and gas["k_sg_std_W_mK"] == "nan"
+    central = cube_from_packing(_bed(7, 7, 9, box_z=12.0, jitter=0.02), silica(), 1.2)
+    (origin,) = {tuple(np.round(np.array(central.cube_origin_m) / D, 6))}
+    assert stubbed[-1] == origin
+    (row,) = [r for r in json.loads((out / "results.json").read_text()) if r["pressure_Pa"] > 1e5]
+    assert row["k_sg_W_mK"] == _case(out, 0)["k_sg_W_mK"] != k[0]  # that cube's, exactly
+
+
+def test_reproduce_cubes_are_checked_before_any_pour_and_reach_the_dem_cube(monkeypatch, tmp_path):
+    import particlebed.dem.engine
+
+    def stop(*args, **kwargs):
+        raise AssertionError("poured before the cubes were checked")
+
+    monkeypatch.setattr(particlebed.dem.engine.PourSimulation, "run", stop)
+    with pytest.raises(ParameterError, match=r"cubes: invalid value 3; allowed: <= 2"):
+        rp_reproduce(tmp_path, quick=True, cubes=3)  # 1 x 1 x 2 cubes of 3 D at most
+    with pytest.raises(ParameterError, match="cubes"):
+        rp_reproduce(tmp_path, quick=True, cubes=1.5)
+    from particlebed import reproduce as rp
+
+    study, _ = rp.task_configs(rp.ReproduceTask(23e-6, False, True, "x", cubes=2))
+    assert study.cubes == 2 and study.structures == ("dem", "sc")  # the SC cell stays one
+
+    order = []
+    monkeypatch.setattr(rp, "pour_task", lambda t: order.append(("pour", t.label)) or 0.0)
+
+    def task(t):
+        order.append(("run", t.label))
+        row = {"structure": t.structure, "diameter_m": t.diameter_m, "temperature_K": 300.0}
+        return [{**row, "pressure_Pa": 1e5}], {}, {}
+
+    monkeypatch.setattr(rp, "run_task", task)
+    res = rp.reproduce(tmp_path, quick=True, workers=1, progress=False, cubes=2)
+    assert [o for o, _ in order[:3]] == ["pour"] * 3 and len(order) == 9  # every bed first
+    assert any("mean of 2 non-overlapping cubes" in n for n in res.notes)
+
+
+def rp_reproduce(*args, **kwargs):
+    from particlebed.reproduce import reproduce
+
+    return reproduce(*args, progress=False, workers=1, **kwargs)
+
+
+def test_figures_draw_the_spread_of_the_cubes(monkeypatch):
+    """Fig. 4: error bars from k_eff_std_W_mK where a row has one (none for the SC cell's NaN
+    or null); Fig. 6: the spread of k_s and k_g at the top of their segments."""
+    import math
+
+    import matplotlib.pyplot as plt
+    from matplotlib.container import ErrorbarContainer
+
+    import particlebed.visuals.study as fig
+
+    kept = []
+    monkeypatch.setattr(fig, "_save", lambda f, path: kept.append(f) or path)
+    rows = []
+    for s, std in (("dem", 0.01), ("sc", math.nan)):
+        for tc in (27, 700):
+            rows.append(
+                {
+                    "structure": s,
+                    "diameter_m": D,
+                    "temperature_K": tc + 273.15,
+                    "pressure_Pa": 101325.0,
+                    "k_eff_W_mK": 0.2,
+                    "k_s_W_mK": 0.01,
+                    "k_g_W_mK": 0.18,
+                    "k_r_W_mK": 0.01,
+                    "k_zbs_W_mK": math.nan,
+                    "k_eff_std_W_mK": std,
+                    "k_s_std_W_mK": std / 2,
+                    "k_g_std_W_mK": None if s == "sc" else std,
+                }
+            )
+    fig.plot_k_vs_temperature(rows, "unused.png")
+    bars = [c for c in kept[-1].axes[0].containers if isinstance(c, ErrorbarContainer)]
+    assert [c.has_yerr for c in bars] == [True, False]  # dem, then sc
+    fig.plot_contributions(rows, "unused.png")
+    ax = kept[-1].axes[0]
+    bars = [c for c in ax.containers if isinstance(c, ErrorbarContainer)]
+    assert len(bars) == 2  # k_s and k_g
+    assert "\u00b11 std (k_s, k_g)" in [t.get_text() for t in ax.get_legend().get_texts()]
+    for f in kept:
+        plt.close(f)

@@ -391,6 +391,7 @@ KEYS = [
     "structures",
     "edge_D",
     "sc_cells",
+    "cubes",
     "resolution",
     "vacuum",
     "vacuum_row",
@@ -506,6 +507,8 @@ def bad_files(tmp_path_factory):
     for kind in BROKEN:
         (d / f"{kind.replace(' ', '_')}.csv").write_text(_broken(kind))
     (d / "good.csv").write_text(_broken("none"))
+    bed = _lattice_packing(7)  # room for 8 cubes of 1.2 D, one of 1.5 D
+    (d / "bed7.csv").write_text(_csv_text(bed.positions_m, bed.radii_m, n=7))
     (d / "binary.csv").write_bytes(bytes(range(256)) * 3)
     (d / "binary.dump").write_bytes(bytes(range(256)) * 3)
     t = _dump_lines()
@@ -535,6 +538,7 @@ def bad_files(tmp_path_factory):
         "big": "[dem]\nn_particles = 1e999\n",
         "table": "conditions = 5\n",
         "ks": "[bed]\nk_s_W_mK = inf\n",
+        "cubes": "[conduction]\ncubes = 65\n",
     }
     for name, text in configs.items():
         (d / f"{name}.toml").write_text(text)
@@ -621,11 +625,25 @@ BAD_INVOCATIONS = [
     "conductivity --structure sc -D 330e-6 --out /proc/particlebed-test",
     "conductivity --structure sc -D 330e-6 -P inf",
     "conductivity --structure sc -D 330e-6 --resolution fast",
+    # --cubes: whole, 1 to 64, fitting the bed, packings only
+    "conductivity @good.csv --cubes 0",
+    "conductivity @good.csv --cubes 1.5",
+    "conductivity @good.csv --cubes 65",
+    "conductivity @good.csv --cubes 2",  # not even one 4 D cube fits a 4 D bed
+    "conductivity @bed7.csv --cube 1.5 --cubes 2",  # one fits
+    "conductivity @bed7.csv --cube 1.2 --cubes 9",  # eight fit
+    "conductivity @bed7.csv --cube 1.2 --cubes 2 --centre 1mm 1mm 1mm",
+    "conductivity --structure sc -D 330e-6 --cubes 2",  # a lattice cell is exact
     # run: the whole config, seeds, output folder and measurements before the first pour
     *[f"run @{name}.toml" for name in ("res", "vac", "noT", "noS", "demD", "cube", "bedd")],
     "run @small.toml --seeds 1.9",
     "run @small.toml --seeds 1e999",
     "run @small.toml --seeds 0",
+    "run @cubes.toml",
+    "run @small.toml --cubes 0",
+    "run @small.toml --cubes 2.5",
+    "run @small.toml --cubes 3",  # at most 1 x 1 x 2 cubes of 2.5 D in a 7 x 7 x 10 D box
+    "run @small.toml --cubes 2 --seeds 2",  # seeds or cubes, not both
     "run @small.toml --out @afile",
     "run @small.toml --out /proc/particlebed-test",
     "run @small.toml --measurements @meas_k0.csv",
@@ -635,6 +653,8 @@ BAD_INVOCATIONS = [
     "reproduce --workers 1.5",
     "reproduce --workers 1e999",
     "reproduce --out @afile",
+    "reproduce --cubes 0",
+    "reproduce --cubes 1.5",
     # hot wire
     f"{SIM} --points 10.7",
     f"{SIM} --points 1e999",

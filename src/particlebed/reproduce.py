@@ -42,6 +42,8 @@ class ReproduceTask:
     #: (small test runs; pairs, not dicts, so that the task stays hashable).
     dem_overrides: tuple = ()
     study_overrides: tuple = ()
+    #: Non-overlapping cubes of the DEM bed (StudyConfig.cubes); the SC cell is one.
+    cubes: int = 1
 
     @property
     def label(self) -> str:
@@ -86,6 +88,8 @@ def task_configs(task: ReproduceTask):
         gas_model=task.gas_model,
         **study_setup,
     )
+    if task.cubes != 1:
+        study_setup["cubes"] = task.cubes
     study_setup.update(task.study_overrides)
     if task.structure is not None:
         study_setup["structures"] = (task.structure,)
@@ -100,7 +104,14 @@ def pour_task(task: ReproduceTask) -> float:
     t0 = time.perf_counter()
     study, dem = task_configs(task)
     if "dem" in study.structures:
-        ensure_packing(dem, Path(task.out_dir) / task.label, load_material(study.solid))
+        folder = ensure_packing(dem, Path(task.out_dir) / task.label, load_material(study.solid))
+        if study.cubes > 1:  # the cubes must fit the poured bed: refused before any meshing
+            from particlebed.conduction.geometry import cube_centres
+            from particlebed.io.packing import read_csv
+            from particlebed.study import CUBE_WALL_MARGIN_D
+
+            packing = read_csv(folder / "packing.csv")
+            cube_centres(packing, study.edge_D, study.cubes, CUBE_WALL_MARGIN_D)
     return time.perf_counter() - t0
 
 
@@ -134,6 +145,7 @@ def reproduce(
     diameters: tuple | None = None,
     dem_overrides: dict | None = None,
     study_overrides: dict | None = None,
+    cubes: int = 1,
 ) -> ReproduceResult:
     """Run the paper's study into ``out_dir`` (see module docstring); tables and figures are
     written by :func:`particlebed.report.write_study_outputs`.
@@ -143,15 +155,23 @@ def reproduce(
     in this process. ``gas_model``: ``"knudsen"`` (default) or ``"jump"`` (the paper's;
     ``physics/rarefaction.py``). ``diameters`` (a subset of :data:`PAPER_D`), ``dem_overrides``
     and ``study_overrides`` (PackingConfig / StudyConfig fields) make smaller studies (tests).
+    ``cubes``: non-overlapping cubes of each DEM bed, averaged (StudyConfig.cubes; the SC cell
+    is one); that they fit is estimated before the first pour
+    (:func:`~particlebed.study.check_cube_fits`) and checked on each poured bed before any
+    meshing: with ``cubes`` > 1 the beds are poured first, as with ``workers`` > 1 (on Dask
+    each DEM task checks its own bed before meshing it).
     ``out_dir`` is locked for the run (:func:`particlebed.io.lock.folder_lock`); with
     ``dask_address`` the workers must see it at the same path (a shared file system)."""
     from particlebed.errors import ParameterError
 
     if workers is not None and not 1 <= int(workers) <= 64:
         raise ParameterError("workers", workers, ">= 1 and <= 64")
+    from particlebed.errors import check_range
     from particlebed.physics.rarefaction import check_gas_model
 
     check_gas_model(gas_model)
+    if isinstance(cubes, bool) or int(check_range("cubes", cubes, 1, 64)) != cubes:
+        raise ParameterError("cubes", cubes, "an integer >= 1 and <= 64")
     for d in diameters or ():
         if d not in PAPER_D:
             raise ParameterError("diameters", d, "some of " + ", ".join(f"{x:g}" for x in PAPER_D))
@@ -159,6 +179,7 @@ def reproduce(
     extra = dict(
         dem_overrides=tuple(sorted((dem_overrides or {}).items())),
         study_overrides=tuple(sorted((study_overrides or {}).items())),
+        cubes=int(cubes),
     )
     beds = [
         ReproduceTask(d, False, quick, str(out), gas_model, **extra) for d in diameters or PAPER_D
@@ -168,6 +189,12 @@ def reproduce(
             ReproduceTask(d, True, quick, str(out), gas_model, **extra)
             for d in diameters or PAPER_D
         ]
+    from particlebed.study import check_cube_fits
+
+    for bed in beds:  # every bed's cube(s) must fit: estimated before the first pour
+        study, dem = task_configs(bed)
+        if "dem" in study.structures:
+            check_cube_fits(study, dem)
     tasks = [t for bed in beds for t in structure_tasks(bed)]
     if workers is None:
         workers = min(os.cpu_count() or 1, len(tasks))
@@ -175,7 +202,7 @@ def reproduce(
 
     t0 = time.perf_counter()
     with folder_lock(out):  # one run at a time in this folder
-        results, timings = _run_tasks(tasks, workers, dask_address, progress)
+        results, timings = _run_tasks(tasks, workers, dask_address, progress, pour_first=cubes > 1)
     rows, structures, reused = [], {}, []
     for task_rows, task_structures, task_timings, *more in results:
         rows += task_rows
@@ -196,6 +223,12 @@ def reproduce(
     ]
     if dem_overrides or study_overrides:
         notes.append(f"settings replaced: {dict(dem_overrides or {}, **(study_overrides or {}))}")
+    if cubes > 1:
+        notes.append(
+            f"DEM rows: mean of {cubes} non-overlapping cubes of each bed, each meshed and "
+            "solved; k_*_std_W_mK columns and Fig. 4 / Fig. 6 error bars: their sample standard "
+            "deviation (the SC rows are one exact cell)"
+        )
     if polydisperse:
         notes.append(
             "dem_poly: normal size distributions of paper S4 (23 +- 2.7, 67 +- 4.1, 330 +- 22.8 um)"
@@ -209,9 +242,9 @@ def structure_tasks(bed: ReproduceTask) -> list[ReproduceTask]:
     return [replace(bed, structure=s) for s in study.structures]
 
 
-def _run_tasks(tasks, workers, dask_address, progress) -> tuple[list, dict]:
+def _run_tasks(tasks, workers, dask_address, progress, pour_first=False) -> tuple[list, dict]:
     """Results of ``run_task`` for every task (in the order they finish) and the timings of
-    the pours run first."""
+    the pours run first (with ``workers`` > 1, or ``pour_first`` when not on Dask)."""
     from tqdm import tqdm
 
     from particlebed.errors import ParameterError
@@ -258,6 +291,10 @@ def _run_tasks(tasks, workers, dask_address, progress) -> tuple[list, dict]:
                 results.append(fut.result())
                 bar.update()
     else:
+        if pour_first:  # every bed poured and its cubes placed before any meshing
+            for t in tasks:
+                if t.structure in (None, "dem"):
+                    timings[f"pour_{t.label}"] = pour_task(t)
         for t in tasks:
             results.append(run_task(t))
             bar.update()

@@ -4,6 +4,10 @@
 Every structure is a task whose per-condition results are written atomically to
 ``cases/<structure>_<D>um_<T>K_<P>Pa.json`` as soon as they are solved; a killed run resumes
 with the conditions still missing. ``results.csv`` / ``results.json`` are written at the end.
+With ``StudyConfig.cubes`` = N > 1 the DEM bed has N non-overlapping cubes
+(:func:`particlebed.conduction.geometry.cube_centres`), each meshed and solved with its own
+case files (``..._s<seed>_c<k>_...`` for cube k > 0); the rows are their mean, with sample
+standard deviations (:func:`cube_statistics`).
 
 A rerun into the same folder reuses a stored pour, mesh or case only if it was made from the
 same inputs: each is stored with the key of everything that determines it
@@ -72,6 +76,10 @@ class StudyConfig:
     # subgrid (default: necks and narrow gaps as coupled caps, conduction/subgrid.py) or
     # resolved (the necks meshed, the reference)
     contacts: str = param("subgrid", parse=text)
+    # non-overlapping cubes of the DEM bed, each meshed and solved, averaged (rows: the mean,
+    # the sample standard deviation in *_std columns, n_cubes); 1: the central cube. Lattices
+    # always have one cell: it is exact.
+    cubes: int = param(1, "", 1, 64, parse=integer)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -132,7 +140,8 @@ def check_cube_fits(study: StudyConfig, dem_config) -> None:
     """Refuse, before the pour, a cube of ``study.edge_D`` that cannot fit the DEM bed: it must
     keep :data:`CUBE_WALL_MARGIN_D` from the side walls, the floor and the free surface, and
     the bed can be no higher than the box nor than its particles fill at the loosest density
-    (0.35)."""
+    (0.35). The same for ``study.cubes`` non-overlapping cubes
+    (:func:`~particlebed.conduction.geometry.cube_centres`); the poured bed is checked again."""
     need = study.edge_D + 2 * CUBE_WALL_MARGIN_D
     lx, ly, lz = dem_config.box_D
     if min(lx, ly) < need:
@@ -151,6 +160,22 @@ def check_cube_fits(study: StudyConfig, dem_config) -> None:
             f"particles in a {lx:g} x {ly:g} x {lz:g} D box is at most {height:.3g} D high "
             f"(more particles or a smaller cube)",
         )
+    if study.cubes > 1:  # as many as conduction.geometry.cube_centres can place at most
+        from particlebed.conduction.geometry import CUBE_GAP_D, cube_grid
+
+        margin = 2 * CUBE_WALL_MARGIN_D
+        counts = cube_grid((lx - margin, ly - margin, height - margin), study.edge_D)
+        most = int(np.prod(counts))
+        if study.cubes > most:
+            raise ParameterError(
+                "cubes",
+                study.cubes,
+                f"<= {most} (at most a grid of {' x '.join(map(str, counts))} non-overlapping "
+                f"cubes of {study.edge_D:g} D, {CUBE_GAP_D:g} D apart, fits "
+                f"{CUBE_WALL_MARGIN_D:g} D from the walls, the floor and the free surface of a "
+                f"bed of {dem_config.n_particles} particles in a {lx:g} x {ly:g} x {lz:g} D box, "
+                f"at most {height:.3g} D high)",
+            )
 
 
 @dataclass(frozen=True)
@@ -165,8 +190,12 @@ class StudyResult:
 #: StudyConfig fields that cannot change a stored case: the grid and the structures (each case
 #: has its own structure, T and P in its key), what only the rows use (emissivity: k_r;
 #: vacuum_row), and what reaches a case only through its mesh, whose key hashes the cube's
-#: geometry and the resolution's sizes (edge_D, sc_cells, resolution). Every other field, and
-#: any field added later, is part of every case's key.
+#: geometry and the resolution's sizes (edge_D, sc_cells, resolution). ``cubes`` only says how
+#: many cubes a bed has: each cube's cases are stored under their own names (the cube's index)
+#: and keyed by its mesh, whose key holds the cube's geometry (where it lies, its spheres), so
+#: a rerun with more cubes reuses the cubes solved already, the rows always come from exactly
+#: the run's cubes, and a cube that moved is solved again. Every other field, and any field
+#: added later, is part of every case's key.
 NOT_IN_CASE_KEY = (
     "temperatures_K",
     "pressures_Pa",
@@ -176,14 +205,23 @@ NOT_IN_CASE_KEY = (
     "edge_D",
     "sc_cells",
     "resolution",
+    "cubes",
 )
 
 
-#: StudyConfig fields that cannot change a mesh: the grid, the structure list and what only the
-#: rows use. Every other field is in the mesh key too (a new option that changes how a cube is
-#: meshed, not only its geometry, is then covered at once; a mesh file lives only while its
+#: StudyConfig fields that cannot change a mesh: the grid, the structure list, what only the
+#: rows use and the number of cubes (each cube's geometry is in its mesh key). Every other
+#: field is in the mesh key too (a new option that changes how a cube is meshed, not only its
+#: geometry, is then covered at once; a mesh file lives only while its
 #: cube's conditions are solved, so this costs a mesh only after a config change mid-run).
-NOT_IN_MESH_KEY = ("temperatures_K", "pressures_Pa", "structures", "emissivity", "vacuum_row")
+NOT_IN_MESH_KEY = (
+    "temperatures_K",
+    "pressures_Pa",
+    "structures",
+    "emissivity",
+    "vacuum_row",
+    "cubes",
+)
 
 
 def mesh_key(geometry, resolution, study=None) -> str:
@@ -220,8 +258,14 @@ def case_key(study, material, structure, mesh, cube, T, P) -> tuple[str, dict]:
     )
 
 
-def _case_name(structure: str, d: float, T: float, P: float, seed: int) -> str:
-    return f"{structure}_{d * 1e6:.4g}um_s{seed}_{T:.2f}K_{P:.6g}Pa.json"
+def _case_name(structure: str, d: float, T: float, P: float, seed: int, cube: int = 0) -> str:
+    """The case file of a condition of cube ``cube`` (0, the first, keeps the name of a
+    one-cube run; cube k > 0 adds ``_c<k>``)."""
+    return f"{structure}_{d * 1e6:.4g}um_s{seed}{_cube_suffix(cube)}_{T:.2f}K_{P:.6g}Pa.json"
+
+
+def _cube_suffix(cube: int) -> str:
+    return f"_c{cube}" if cube else ""
 
 
 def run_study(
@@ -246,7 +290,7 @@ def run_study(
 def _run_study(study, dem_config, out_dir, progress, packing_progress) -> StudyResult:
     from tqdm import tqdm
 
-    from particlebed.conduction.geometry import cube_from_packing, lattice_cube
+    from particlebed.conduction.geometry import cube_centres, cube_from_packing, lattice_cube
     from particlebed.conduction.mesh import RESOLUTIONS, build_mesh
     from particlebed.conduction.study import cube_conductivity
     from particlebed.io.mesh_cache import load_mesh, save_mesh
@@ -276,11 +320,16 @@ def _run_study(study, dem_config, out_dir, progress, packing_progress) -> StudyR
     conds = [(T, P) for T in study.temperatures_K for P in study.pressures_Pa]
     show = progress if progress is not None else sys.stderr.isatty()
     say = _stage_printer(progress is not False)  # one line per stage on stderr
+
+    def n_cubes(structure: str) -> int:  # a lattice cell is exact: one
+        return study.cubes if structure == "dem" else 1
+
     # the stored cases of every structure are read first: a corrupted one stops the run before
     # any pour or mesh, naming the file
     for structure in study.structures:
-        for T, P in conds:
-            _case_done(cases / _case_name(structure, d, T, P, _seed(structure, dem_config)))
+        for k in range(n_cubes(structure)):
+            for T, P in conds:
+                _case_done(cases / _case_name(structure, d, T, P, _seed(structure, dem_config), k))
     reused: list[str] = []
 
     def note(line: str) -> None:  # what was reused or made again: stderr and the report
@@ -288,69 +337,46 @@ def _run_study(study, dem_config, out_dir, progress, packing_progress) -> StudyR
         say(line)
 
     prov = provenance(seeds=dem_config.seed)
-    for structure in study.structures:
-        seed = _seed(structure, dem_config)
-        info_path = out / f"structure_{structure}_s{seed}.json"
-        if structure == "dem":
-            t0 = time.perf_counter()
-            pack_dir = ensure_packing(
-                dem_config, out, mat, progress=packing_progress, announce=say, note=note
-            )
-            packing = read_csv(pack_dir / "packing.csv")
-            summ = read_json(pack_dir / "summary.json", "resume file")
-            timings["dem"] = timings.get("dem", 0.0) + time.perf_counter() - t0
-            density = summ["bulk_packing_density"]
-            cn = summ["coordination_number"]
-            # cut every run: the cube's geometry is the key of its mesh and cases
-            say(f"dem: cutting the {study.edge_D:g} D cube from the bed")
-            geom = cube_from_packing(packing, mat, study.edge_D)
-            cube = {"edge_D": study.edge_D, "packing": summ.get("key")}
-        else:
-            geom = lattice_cube(structure, d, mat, study.sc_cells)
-            from particlebed.structure.lattice import lattice_solid_fraction
 
-            density = lattice_solid_fraction(structure)
-            cn = {"sc": 6, "bcc": 8, "fcc": 12}[structure]
-            cube = {"cells": study.sc_cells}
-        cube.update(spheres=len(geom.radii_D), necks=len(geom.contacts), res=study.resolution)
+    def solve(structure: str, label: str, k: int, geom, cube: dict, seed: int) -> dict:
+        """Every condition of cube ``k`` of ``structure`` (geometry ``geom``), from its stored
+        case files or meshed and solved now (each case written as soon as it is solved);
+        returns the case dicts by (T, P)."""
+        cube = {**cube, "spheres": len(geom.radii_D), "necks": len(geom.contacts)}
+        cube["res"] = study.resolution
         m_key = mesh_key(geom, res, study)
         keys = {(T, P): case_key(study, mat, structure, m_key, cube, T, P) for T, P in conds}
 
-        def case_path(T, P, structure=structure, seed=seed):
-            return cases / _case_name(structure, d, T, P, seed)
+        def case_path(T, P):
+            return cases / _case_name(structure, d, T, P, seed, k)
 
-        todo = _cases_to_solve(structure, keys, case_path, note)
-        structures[structure] = {"packing_density": density, "coordination_number": cn}
-        if structure == "dem":
-            structures[structure]["bed_packing_density"] = summ["bed_packing_density"]
+        todo = _cases_to_solve(label, keys, case_path, note)
         if todo:
             t0 = time.perf_counter()
-            label = f"{structure} conditions"
 
-            def bar(it, label=label):
-                return tqdm(it, desc=label, disable=show is False, file=sys.stderr)
+            def bar(it):
+                return tqdm(it, desc=f"{label} conditions", disable=show is False, file=sys.stderr)
 
-            mesh_path = out / f"mesh_{structure}_{d * 1e6:.4g}um_s{seed}.npz"
+            suffix = f"{d * 1e6:.4g}um_s{seed}{_cube_suffix(k)}"
+            mesh_path = out / f"mesh_{structure}_{suffix}.npz"
             mesh = load_mesh(mesh_path, m_key)  # None for a mesh of another cube
             if mesh is None:
                 say(
-                    f"{structure}: meshing the {geom.edge_D:.3g} D cube ({len(geom.radii_D)} "
+                    f"{label}: meshing the {geom.edge_D:.3g} D cube ({len(geom.radii_D)} "
                     f"spheres, {len(geom.contacts)} necks, {study.resolution} resolution; gmsh "
                     "gives no progress, the longest stage of a run)"
                 )
                 t_mesh = time.perf_counter()
                 mesh = build_mesh(geom, res)
                 save_mesh(mesh, mesh_path, m_key)
-                timings[f"mesh_{structure}"] = time.perf_counter() - t_mesh
-                t_mesh = timings[f"mesh_{structure}"]
-                say(f"{structure}: {mesh.n_elements} tetrahedra in {t_mesh:.0f} s")
+                t_mesh = time.perf_counter() - t_mesh
+                timings[f"mesh_{structure}"] = timings.get(f"mesh_{structure}", 0.0) + t_mesh
+                say(f"{label}: {mesh.n_elements} tetrahedra in {t_mesh:.0f} s")
             else:
-                say(
-                    f"{structure}: mesh reused from {mesh_path.name} ({mesh.n_elements} tetrahedra)"
-                )
-            say(f"{structure}: solving {len(todo)} conditions (T, P) on the mesh")
+                say(f"{label}: mesh reused from {mesh_path.name} ({mesh.n_elements} tetrahedra)")
+            say(f"{label}: solving {len(todo)} conditions (T, P) on the mesh")
 
-            def write_case(c, n_elements=mesh.n_elements, keys=keys, case_path=case_path):
+            def write_case(c, n_elements=mesh.n_elements):
                 key, inputs = keys[(c.temperature_K, c.pressure_Pa)]
                 write_json(
                     case_path(c.temperature_K, c.pressure_Pa),
@@ -374,24 +400,79 @@ def _run_study(study, dem_config, out_dir, progress, packing_progress) -> StudyR
                 on_case=write_case,
                 gas_model=study.gas_model,
             )
-            timings[f"conduction_{structure}"] = time.perf_counter() - t0  # mesh + solves
-            timings[f"solves_{structure}"] = result.timings_s["solves"]
-            info = {k: v for k, v in result.to_dict().items() if k != "cases"}
-            write_json(info_path, {**info, "mesh_key": m_key, "provenance": prov})
-            mesh_path.unlink()  # every case of this structure is on disk now
-        solved = {
-            (T, P): read_json(cases / _case_name(structure, d, T, P, seed), "resume file")
-            for T, P in conds
-        }
-        for (T, P), c in solved.items():
-            rows.append(_row(study, mat, eps(T), structure, density, cn, seed, T, P, c))
-        if study.vacuum_row:
-            for T in study.temperatures_K:
-                c = solved[(T, study.pressures_Pa[0])]
-                vac = {**c, "k_sg_W_mK": c["k_s_W_mK"], "k_g_W_mK": 0.0}
-                rows.append(
-                    _row(study, mat, eps(T), structure, density, cn, seed, T, VACUUM_PA, vac)
-                )
+            for name, v in (
+                (f"conduction_{structure}", time.perf_counter() - t0),  # mesh + solves
+                (f"solves_{structure}", result.timings_s["solves"]),
+            ):
+                timings[name] = timings.get(name, 0.0) + v
+            info = {name: v for name, v in result.to_dict().items() if name != "cases"}
+            write_json(
+                out / f"structure_{structure}_s{seed}{_cube_suffix(k)}.json",
+                {**info, "mesh_key": m_key, "provenance": prov},
+            )
+            mesh_path.unlink()  # every case of this cube is on disk now
+        return {(T, P): read_json(case_path(T, P), "resume file") for T, P in conds}
+
+    if "dem" in study.structures:
+        # the bed first, and its cubes placed, before any structure is meshed: cubes that do
+        # not fit the poured bed stop the run here
+        t0 = time.perf_counter()
+        pack_dir = ensure_packing(
+            dem_config, out, mat, progress=packing_progress, announce=say, note=note
+        )
+        packing = read_csv(pack_dir / "packing.csv")
+        summ = read_json(pack_dir / "summary.json", "resume file")
+        timings["dem"] = timings.get("dem", 0.0) + time.perf_counter() - t0
+        if study.cubes > 1:
+            centres = cube_centres(packing, study.edge_D, study.cubes, CUBE_WALL_MARGIN_D)
+            say(f"dem: cutting {study.cubes} cubes of {study.edge_D:g} D from the bed")
+        else:
+            centres = [None]  # the central cube, as cube_from_packing places it by default
+            say(f"dem: cutting the {study.edge_D:g} D cube from the bed")
+        # cut every run: the cube's geometry is the key of its mesh and cases
+        dem_cubes = [
+            cube_from_packing(
+                packing,
+                mat,
+                study.edge_D,
+                None if c is None else tuple(c),
+                wall_margin_D=CUBE_WALL_MARGIN_D,
+            )
+            for c in centres
+        ]
+    for structure in study.structures:
+        seed = _seed(structure, dem_config)
+        if structure == "dem":
+            density = summ["bulk_packing_density"]
+            cn = summ["coordination_number"]
+            geoms = dem_cubes
+            cube = {"edge_D": study.edge_D, "packing": summ.get("key")}
+        else:
+            geoms = [lattice_cube(structure, d, mat, study.sc_cells)]
+            from particlebed.structure.lattice import lattice_solid_fraction
+
+            density = lattice_solid_fraction(structure)
+            cn = {"sc": 6, "bcc": 8, "fcc": 12}[structure]
+            cube = {"cells": study.sc_cells}
+        structures[structure] = {"packing_density": density, "coordination_number": cn}
+        if structure == "dem":
+            structures[structure]["bed_packing_density"] = summ["bed_packing_density"]
+            structures[structure]["n_cubes"] = len(geoms)
+        cube_rows: list[dict] = []  # every cube's rows; the study's rows are their means
+        for k, geom in enumerate(geoms):
+            # "dem" for one cube (the messages of a one-cube run), "dem cube 2/3" for several
+            label = structure if len(geoms) == 1 else f"{structure} cube {k + 1}/{len(geoms)}"
+            solved = solve(structure, label, k, geom, cube, seed)
+            for (T, P), c in solved.items():
+                cube_rows.append(_row(study, mat, eps(T), structure, density, cn, seed, T, P, c))
+            if study.vacuum_row:
+                for T in study.temperatures_K:
+                    c = solved[(T, study.pressures_Pa[0])]
+                    vac = {**c, "k_sg_W_mK": c["k_s_W_mK"], "k_g_W_mK": 0.0}
+                    cube_rows.append(
+                        _row(study, mat, eps(T), structure, density, cn, seed, T, VACUUM_PA, vac)
+                    )
+        rows += cube_statistics(cube_rows)
     return StudyResult(rows, structures, timings, reused)
 
 
@@ -565,11 +646,17 @@ def write_results(rows: list[dict], out_dir: str | Path) -> None:
     with atomic_path(out / "results.csv") as tmp:
         lines = [",".join(columns)]
         for r in rows:
-            lines.append(
-                ",".join(str(r[c]) if isinstance(r[c], str) else f"{r[c]:.10g}" for c in columns)
-            )
+            lines.append(",".join(_csv_value(r[c]) for c in columns))
         tmp.write_text("\n".join(lines) + "\n")
     write_json(out / "results.json", rows)
+
+
+def _csv_value(v) -> str:
+    """A results.csv cell: text as it is, a number to 10 digits, NaN or None (JSON's null, rows
+    read back from results.json) as ``nan``."""
+    if isinstance(v, str):
+        return v
+    return "nan" if v is None else f"{v:.10g}"
 
 
 def deviation(rows: list[dict], measurements: list[dict]) -> list[dict]:
@@ -611,10 +698,12 @@ def run_study_seeds(
     """:func:`run_study` with ``n_seeds`` independent DEM seeds (``dem_config.seed``, +1, ...):
     every structure with the first, the ``dem`` structure again with each further seed (lattices
     do not depend on the seed). Rows of every seed; :func:`seed_statistics` averages them.
-    Timings are summed over the seeds."""
+    Timings are summed over the seeds. Several seeds and several cubes are refused
+    (:func:`check_seeds_and_cubes`)."""
     from particlebed.io.lock import folder_lock
 
     n = int(check_range("seeds", n_seeds, 1, 100))
+    check_seeds_and_cubes(n, study)
     t0 = time.perf_counter()
     only_dem = replace(study, structures=tuple(s for s in study.structures if s == "dem"))
     rows, structures, timings, reused = [], {}, {}, []
@@ -635,10 +724,39 @@ def run_study_seeds(
     return StudyResult(rows, structures, timings, reused)
 
 
-def seed_statistics(rows: list[dict]) -> list[dict]:
-    """Mean over seeds per (structure, D, T, P) of density, coordination number and the
-    conductivities, with their sample standard deviations as ``*_std`` columns
-    (``packing_density_std``, ``k_eff_std_W_mK``, ...) and ``n_seeds``."""
+#: Row columns that --seeds averages (with a ``*_std`` column each, :func:`std_column`).
+SEED_COLUMNS = (
+    "packing_density",
+    "coordination_number",
+    "k_sg_W_mK",
+    "k_s_W_mK",
+    "k_g_W_mK",
+    "k_eff_W_mK",
+)
+#: Row columns that the cubes of one bed average (the density and the coordination number are
+#: the bed's, the same for every cube).
+CUBE_COLUMNS = ("k_sg_W_mK", "k_s_W_mK", "k_g_W_mK", "k_eff_W_mK")
+
+
+def std_column(column: str) -> str:
+    """Name of the standard deviation column of ``column``: ``k_eff_W_mK`` ->
+    ``k_eff_std_W_mK``, ``packing_density`` -> ``packing_density_std``."""
+    if column.endswith("_W_mK"):
+        return column[: -len("_W_mK")] + "_std_W_mK"
+    return column + "_std"
+
+
+def row_statistics(
+    rows: list[dict],
+    columns: tuple[str, ...],
+    count: str,
+    single: float = 0.0,
+    combine: dict | None = None,
+) -> list[dict]:
+    """One row per (structure, D, T, P) of ``rows`` (in the order they first appear): the
+    first row of the group with the mean of each of ``columns``, its sample standard deviation
+    (ddof = 1) as :func:`std_column`, ``single`` for a group of one row, the group's size as
+    ``count``, and ``combine``'s columns reduced by its functions (e.g. ``max``)."""
     groups: dict[tuple, list[dict]] = {}
     for r in rows:
         groups.setdefault(
@@ -647,19 +765,45 @@ def seed_statistics(rows: list[dict]) -> list[dict]:
     out = []
     for g in groups.values():
         m = dict(g[0])
-        for k in (
-            "packing_density",
-            "coordination_number",
-            "k_sg_W_mK",
-            "k_s_W_mK",
-            "k_g_W_mK",
-            "k_eff_W_mK",
-        ):
+        for k in columns:
             v = np.array([r[k] for r in g])
-            m[k] = float(v.mean())
-            m[k.replace("_W_mK", "") + "_std" + ("_W_mK" if k.endswith("_W_mK") else "")] = (
-                float(v.std(ddof=1)) if len(v) > 1 else 0.0
-            )
-        m["n_seeds"] = len(g)
+            m[k] = float(v.mean()) if len(g) > 1 else g[0][k]  # one row: its value, unchanged
+            m[std_column(k)] = float(v.std(ddof=1)) if len(v) > 1 else single
+        for k, reduce in (combine or {}).items():
+            m[k] = reduce(r[k] for r in g)
+        m[count] = len(g)
         out.append(m)
     return out
+
+
+def check_seeds_and_cubes(n_seeds: int, study: StudyConfig) -> None:
+    """Refuse several seeds together with several cubes: the rows would have to mix the spread
+    between beds with the spread within one (use one or the other)."""
+    if n_seeds > 1 and study.cubes > 1:
+        raise ParameterError(
+            "cubes",
+            study.cubes,
+            f"1 with --seeds {n_seeds} (several seeds or several cubes of one bed, not both: "
+            "their spreads differ)",
+        )
+
+
+def seed_statistics(rows: list[dict]) -> list[dict]:
+    """Mean over seeds per (structure, D, T, P) of density, coordination number and the
+    conductivities, with their sample standard deviations as ``*_std`` columns
+    (``packing_density_std``, ``k_eff_std_W_mK``, ...) and ``n_seeds``."""
+    return row_statistics(rows, SEED_COLUMNS, "n_seeds")
+
+
+def cube_statistics(rows: list[dict]) -> list[dict]:
+    """Mean over the cubes of a bed per (structure, D, T, P) of the conductivities, with their
+    sample standard deviations (``k_sg_std_W_mK``, ``k_s_std_W_mK``, ``k_g_std_W_mK``,
+    ``k_eff_std_W_mK``; NaN for one cube: ``nan`` in results.csv, null in results.json),
+    ``n_cubes``, the largest flux imbalance and the cubes' total element count."""
+    return row_statistics(
+        rows,
+        CUBE_COLUMNS,
+        "n_cubes",
+        single=float("nan"),
+        combine={"flux_imbalance": max, "n_elements": sum},
+    )

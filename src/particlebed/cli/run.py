@@ -30,6 +30,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="independent DEM seeds from [dem] seed on, 1 to 100 (default 1); with more than "
         "one, results hold their mean and standard deviation",
     )
+    p.add_argument("--cubes", help=CUBES_HELP + " (default 1 or [conduction] cubes)")
     p.add_argument("--gas-model", choices=GAS_MODELS, help=GAS_MODEL_HELP)
     p.add_argument("--contacts", choices=CONTACT_CHOICES, help=CONTACTS_HELP)
     p.add_argument("--json", action="store_true", help=JSON_HELP)
@@ -52,12 +53,17 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         metavar="ADDRESS",
         help="run the beds on the Dask scheduler at this address (default: local processes)",
     )
+    r.add_argument("--cubes", default="1", help=CUBES_HELP + " (default 1)")
     r.add_argument("--gas-model", choices=GAS_MODELS, default="knudsen", help=GAS_MODEL_HELP)
     r.add_argument("--contacts", choices=CONTACT_CHOICES, default="subgrid", help=CONTACTS_HELP)
     r.add_argument("--json", action="store_true", help=JSON_HELP)
     r.set_defaults(func=run_reproduce)
 
 
+CUBES_HELP = (
+    "non-overlapping cubes of each DEM bed, 1 to 64, each meshed and solved: results hold "
+    "their mean and sample standard deviation (lattice cells are exact: one)"
+)
 MEASUREMENTS_HELP = (
     "CSV with columns diameter_m, temperature_K, pressure_Pa, k_W_mK (SI units) to compare "
     "with (default: none)"
@@ -93,6 +99,18 @@ def _measurements(path: str | None) -> list[dict] | None:
     return [{k: float(cols[k][i]) for k in cols} for i in range(n)]
 
 
+def _cubes_notes(n_cubes: int, edge_D: float | None = None) -> list[str]:
+    """Report note on the cubes of each DEM bed (none for one: the central cube)."""
+    if n_cubes == 1:
+        return []
+    edge = f" of {edge_D:g} D" if edge_D is not None else ""
+    return [
+        f"DEM rows: mean of {n_cubes} non-overlapping cubes{edge} of the bed, each meshed and "
+        "solved; k_*_std_W_mK columns and Fig. 4 / Fig. 6 error bars: their sample standard "
+        "deviation"
+    ]
+
+
 def _reuse_notes(reused: list[str]) -> list[str]:
     """Report notes on what a run found on disk and reused (or made again)."""
     if not reused:
@@ -108,7 +126,12 @@ def run(args: argparse.Namespace) -> int:
     from particlebed.errors import check_range
     from particlebed.io.paths import check_output_dir
     from particlebed.report import write_study_outputs
-    from particlebed.study import load_study, run_study_seeds, seed_statistics
+    from particlebed.study import (
+        check_seeds_and_cubes,
+        load_study,
+        run_study_seeds,
+        seed_statistics,
+    )
 
     # everything is checked before the first pour: seeds, output folder, config, measurements
     n_seeds = int(check_range("seeds", parse_integer(args.seeds, "seeds"), 1, 100))
@@ -116,7 +139,10 @@ def run(args: argparse.Namespace) -> int:
     overrides = {"gas_model": args.gas_model} if args.gas_model else {}
     if args.contacts:
         overrides["contacts"] = args.contacts
+    if args.cubes is not None:
+        overrides["cubes"] = args.cubes
     study, dem = load_study(args.config, overrides)
+    check_seeds_and_cubes(n_seeds, study)
     measurements = _measurements(args.measurements)
     from particlebed.io.lock import folder_lock
 
@@ -130,6 +156,7 @@ def run(args: argparse.Namespace) -> int:
             f"k_s from vacuum = {study.vacuum}",
             f"gas model {study.gas_model}",
             f"contacts {study.contacts}",
+            *_cubes_notes(study.cubes, study.edge_D),
             *_reuse_notes(res.reused),
         ]
         print(f"writing results, figures and report.md into {out}/", file=sys.stderr, flush=True)
@@ -161,6 +188,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
     workers = None
     if args.workers != "auto":
         workers = int(check_range("workers", parse_integer(args.workers, "workers"), 1, 64))
+    cubes = int(check_range("cubes", parse_integer(args.cubes, "cubes"), 1, 64))
     check_output_dir(args.out, "out")
     measurements = _measurements(args.measurements)
     from particlebed.io.lock import folder_lock
@@ -174,6 +202,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
             dask_address=args.dask,
             gas_model=args.gas_model,
             study_overrides={"contacts": "resolved"} if args.contacts == "resolved" else None,
+            cubes=cubes,
         )
         for line in res.reused:  # the tasks run silently (side by side)
             print(line, file=sys.stderr)

@@ -43,10 +43,18 @@ def _sel(rows, **kw):
     ]
 
 
+def _spread(rr, key: str) -> np.ndarray | None:
+    """The standard deviations ``key`` of the rows ``rr`` (``--seeds N`` or ``--cubes N``),
+    NaN where a row has none (one cube, or JSON's null); None when no row has one."""
+    v = np.array([np.nan if r.get(key) is None else r[key] for r in rr], float)
+    return v if np.isfinite(v).any() else None
+
+
 def _k_eff_line(ax, x, rr, structure: str, color: str) -> None:
-    """k_eff of ``rr`` against ``x``, with the seeds' standard deviation (``k_eff_std_W_mK``,
-    written by ``--seeds N``) as error bars where the rows have it."""
-    yerr = [r["k_eff_std_W_mK"] for r in rr] if all("k_eff_std_W_mK" in r for r in rr) else None
+    """k_eff of ``rr`` against ``x``, with the standard deviation over seeds or cubes
+    (``k_eff_std_W_mK``, written by ``--seeds N`` and ``--cubes N``) as error bars where the
+    rows have it."""
+    yerr = _spread(rr, "k_eff_std_W_mK")
     ax.errorbar(
         x,
         [r["k_eff_W_mK"] for r in rr],
@@ -56,7 +64,7 @@ def _k_eff_line(ax, x, rr, structure: str, color: str) -> None:
         marker=MARKER.get(structure, "o"),
         ms=3.5,
         lw=1.3,
-        capsize=2 if yerr else 0,
+        capsize=2 if yerr is not None else 0,
     )
 
 
@@ -228,7 +236,9 @@ def plot_k_vs_pressure(
 
 def plot_contributions(rows: list[dict], path: str | Path, pressure_Pa: float = 101325.0) -> Path:
     """Stacked shares of k_s, k_g, k_r in k_eff at one pressure, per size and structure
-    (Fig. 6)."""
+    (Fig. 6). Where the rows have standard deviations (``--seeds N``, ``--cubes N``), the
+    top of the k_s and of the k_g segment carry error bars of ``k_s_std_W_mK`` and
+    ``k_g_std_W_mK`` as shares of the mean k_eff."""
     plt = _plt()
     sizes = sorted({r["diameter_m"] for r in rows})
     n_bars = max((len(_sel(rows, diameter_m=d, pressure_Pa=pressure_Pa)) for d in sizes), default=1)
@@ -242,10 +252,25 @@ def plot_contributions(rows: list[dict], path: str | Path, pressure_Pa: float = 
         labels = [f"{r['structure']} {r['temperature_K'] - 273.15:.0f} C" for r in rr]
         x = np.arange(len(rr))
         bottom = np.zeros(len(rr))
+        k_eff = np.array([r["k_eff_W_mK"] for r in rr])
+        spread_shown = False
         for key, name in (("k_s_W_mK", "k_s solid"), ("k_g_W_mK", "k_g gas"), ("k_r_W_mK", "k_r")):
             share = np.array([100 * r[key] / r["k_eff_W_mK"] for r in rr])
             ax.bar(x, share, bottom=bottom, label=name)
             bottom += share
+            std = _spread(rr, key.replace("_W_mK", "_std_W_mK"))
+            if std is not None:  # the spread of this part, at the top of its segment
+                ax.errorbar(
+                    x,
+                    bottom,
+                    yerr=100 * std / k_eff,
+                    fmt="none",
+                    ecolor="0.1",
+                    elinewidth=1.0,
+                    capsize=3,
+                    label=None if spread_shown else "\u00b11 std (k_s, k_g)",
+                )
+                spread_shown = True
         ax.set_xticks(x, labels, fontsize=FONT["tick"], rotation=90)
         ax.tick_params(axis="y", labelsize=FONT["tick"])
         ax.set_ylabel(
@@ -253,7 +278,18 @@ def plot_contributions(rows: list[dict], path: str | Path, pressure_Pa: float = 
         )
         ax.set_title(f"D = {d * 1e6:.3g} um", fontsize=FONT["title"])
         ax.set_ylim(0, 118)  # room for the legend above the bars
-        ax.legend(fontsize=FONT["legend"], ncol=3, loc="upper center", frameon=False)
+        handles, names = ax.get_legend_handles_labels()  # the parts first, the spread last
+        order = sorted(range(len(names)), key=lambda i: names[i].startswith("\u00b1"))
+        ax.legend(
+            [handles[i] for i in order],
+            [names[i] for i in order],
+            fontsize=FONT["legend"],
+            ncol=len(names),
+            loc="upper center",
+            frameon=False,
+            handlelength=1.5,
+            columnspacing=1.0,
+        )
     fig.tight_layout()
     return _save(fig, path)
 
