@@ -314,8 +314,8 @@ def test_reproduce_cubes_are_checked_before_any_pour_and_reach_the_dem_cube(monk
         raise AssertionError("poured before the cubes were checked")
 
     monkeypatch.setattr(particlebed.dem.engine.PourSimulation, "run", stop)
-    with pytest.raises(ParameterError, match=r"cubes: invalid value 3; allowed: <= 2"):
-        rp_reproduce(tmp_path, quick=True, cubes=3)  # 1 x 1 x 2 cubes of 3 D at most
+    with pytest.raises(ParameterError, match=r"cubes: invalid value 7; allowed: <= 6"):
+        rp_reproduce(tmp_path, quick=True, cubes=7)  # 1 x 1 x 6 cubes of 3 D at most
     with pytest.raises(ParameterError, match="cubes"):
         rp_reproduce(tmp_path, quick=True, cubes=1.5)
     from particlebed import reproduce as rp

@@ -642,7 +642,7 @@ BAD_INVOCATIONS = [
     "run @cubes.toml",
     "run @small.toml --cubes 0",
     "run @small.toml --cubes 2.5",
-    "run @small.toml --cubes 3",  # at most 1 x 1 x 2 cubes of 2.5 D in a 7 x 7 x 10 D box
+    "run @small.toml --cubes 6",  # at most 1 x 1 x 5 cubes of 2.5 D: 600 spheres in 7 x 7 D
     "run @small.toml --cubes 2 --seeds 2",  # seeds or cubes, not both
     "run @small.toml --out @afile",
     "run @small.toml --out /proc/particlebed-test",

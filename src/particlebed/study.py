@@ -163,6 +163,9 @@ def check_cube_fits(study: StudyConfig, dem_config) -> None:
     if study.cubes > 1:  # as many as conduction.geometry.cube_centres can place at most
         from particlebed.conduction.geometry import CUBE_GAP_D, cube_grid
 
+        # not capped by the box: a full box's bed rises above it (the quick 1000-sphere beds
+        # reach 13.2-13.5 D in their 12 D box), so only what cannot fit is refused here
+        height = dem_config.n_particles * np.pi / 6 / (_LOOSEST_DENSITY * lx * ly)
         margin = 2 * CUBE_WALL_MARGIN_D
         counts = cube_grid((lx - margin, ly - margin, height - margin), study.edge_D)
         most = int(np.prod(counts))
