@@ -180,6 +180,88 @@ def test_amg_with_the_set_up_hierarchy_gives_the_direct_solution():
         assert 0 < a.iterations < 30
 
 
+# ---------------------------------------------------------------- sphere and wall
+
+
+def test_sphere_wall_conductance_against_closed_forms():
+    """A sphere on an isothermal plane (conductances.wall_conductances, the mirror-image pair):
+    in vacuum the neck 4 k_s a (Holm, one half-space) in series with the body,
+    1 / (1 / (4 k_s a) + (ln(R / a) + 1/2) / (4 pi k_s R)), with the zero-load JKR neck of a
+    sphere on a plane (R* = R: 2^(2/3) times a sphere pair's); with gas (jump model, no
+    matrix term) at a gap delta the film to the plane with the exact gap, 2 pi k_g [c ln(c /
+    (c - R)) - R], c = delta + R + 2 g (integral of 2 pi r k_g / (delta + R - sqrt(R^2 - r^2)
+    + 2 g) over the sphere's face, r_c = R for a lone sphere), approached as k_s / k_g grows
+    (the solid's spreading and body resistance vanish like k_g / k_s)."""
+    from particlebed.network.api import wall_pairs
+    from particlebed.network.conductances import wall_conductances
+    from particlebed.physics.contact import effective_modulus, jkr_contact_radius
+
+    e_star = effective_modulus(SILICA.youngs_modulus_Pa, SILICA.poisson_ratio)
+    ks = 1.4
+    touching = Packing(np.array([[0.0, 0.0, R]]), np.array([R]), (D, D, D))
+    w = wall_pairs(touching, SILICA, 2, 0.0)
+    assert w.sphere.tolist() == [0] and bool(w.image.contact[0])
+    a = jkr_contact_radius(R, e_star, SILICA.work_of_adhesion_J_m2)
+    assert w.image.neck_radius_m[0] == pytest.approx(a, rel=1e-12)
+    assert a / jkr_contact_radius(R / 2, e_star, SILICA.work_of_adhesion_J_m2) == pytest.approx(
+        2 ** (2 / 3), rel=1e-12
+    )
+    vacuum = wall_conductances(w.image, ks, 0.0, 0.0)[0]
+    closed = 1.0 / (1.0 / (4 * ks * a) + (np.log(R / a) + 0.5) / (4 * np.pi * ks * R))
+    assert vacuum == pytest.approx(closed, rel=1e-12)
+    for delta_R in (0.02, 0.1, 0.2):
+        lone = Packing(np.array([[0.0, 0.0, R * (1 + delta_R)]]), np.array([R]), (D, D, 2 * D))
+        w = wall_pairs(lone, SILICA, 2, 0.0)
+        assert not w.image.contact[0] and w.image.cutoff_radius_m[0] == pytest.approx(R)
+        for g in (0.0, 1e-6):
+            c = delta_R * R + R + 2 * g
+            deviation = []
+            for alpha in (1e3, 1e4):
+                kg = ks / alpha
+                film = 2 * np.pi * kg * (c * np.log(c / (c - R)) - R)
+                h = wall_conductances(w.image, ks, kg, g, matrix_coefficient=0.0, gas_model="jump")
+                deviation.append(h[0] / film - 1.0)
+            assert -0.012 < deviation[0] < deviation[1] < 0.0
+            assert deviation[1] > -0.0012
+
+
+def test_sc_columns_between_walls_are_their_contacts_in_series():
+    """SC block between two isothermal walls (boundary="walls"): in vacuum each column is its
+    two sphere-wall contacts and n - 1 sphere pairs in series (the closed forms of the
+    contacts), k = n^2 columns x (n D) / ((n D)^2 R_column); heat in = heat out; with gas at
+    760 Torr within 1 % of the infinite lattice's H / d, as the walls lie on its mirror planes
+    (their own jump and neck are the difference)."""
+    from particlebed.physics.contact import effective_modulus, jkr_contact_radius
+
+    n = 5
+    pk = _sc(n - 1)
+    assert pk.n_particles == n**3
+    r = network_conductivity(pk, SILICA, "N2", 300.15, 101325.0, directions="xz", boundary="walls")
+    assert r.boundary == "walls" and r.flux_imbalance < 1e-10
+    ks = SILICA.conductivity(300.65)
+    e_star = effective_modulus(SILICA.youngs_modulus_Pa, SILICA.poisson_ratio)
+    a_w = jkr_contact_radius(R, e_star, SILICA.work_of_adhesion_J_m2)
+    a_p = jkr_contact_radius(R / 2, e_star, SILICA.work_of_adhesion_J_m2)
+    r_wall = 1 / (4 * ks * a_w) + (np.log(R / a_w) + 0.5) / (4 * np.pi * ks * R)
+    r_pair = 1 / (2 * ks * a_p) + 2 * (np.log(R / a_p) + 0.5) / (4 * np.pi * ks * R)
+    k_s = n * n / (2 * r_wall + (n - 1) * r_pair) * (n * D) / (n * D) ** 2
+    for c in r.cases:
+        assert c.k_s_W_mK == pytest.approx(k_s, rel=1e-10)
+    from particlebed.physics.gas import gas_interface
+
+    block = _sc(4)
+    geom = pair_geometry(block, SILICA)
+    mid = block.positions_m[geom.i] + 0.5 * geom.offset_m
+    p = int(np.argmin(np.linalg.norm(mid - block.positions_m.mean(axis=0), axis=1)))
+    assert geom.face_area_m2[p] == pytest.approx(D**2, rel=1e-6)
+    gi = gas_interface("N2", 300.65, 101325.0, SILICA.molar_mass_kg_mol)
+    h = pair_conductances(geom, ks, gi.state.conductivity_W_mK, gi.jump_distance_m).total_W_K
+    infinite = float(h[p] / D)
+    assert r.cases[0].k_sg_W_mK == pytest.approx(infinite, rel=0.01)
+    with pytest.raises(ParameterError):
+        network_conductivity(pk, SILICA, "N2", 300.15, 101325.0, boundary="plates")
+
+
 def test_compiled_faces_equal_the_former_numpy_faces():
     """The numba face loop (``solver.face_radii``) gives the faces of the vectorised numpy
     implementation it replaced (commit eadd17c, float32 sampling) on a jittered FCC block of

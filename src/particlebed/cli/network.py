@@ -72,6 +72,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="isothermal slabs: centres within this of each end, D (default 0.5)",
     )
     p.add_argument(
+        "--boundary",
+        choices=("slabs", "walls"),
+        default="slabs",
+        help="heat source and sink: slabs (the spheres within --plate of each end held "
+        "isothermal; default) or walls (isothermal plane walls against the outermost spheres, "
+        "with sphere-wall conductances)",
+    )
+    p.add_argument(
         "--bulk", default="2", help="bulk region: this far from every side, D (default 2)"
     )
     p.add_argument(
@@ -117,6 +125,7 @@ def run(args: argparse.Namespace) -> int:
         cutoff=cutoff,
         max_gap_D=parse_number(args.max_gap, "max_gap"),
         plate_D=parse_number(args.plate, "plate"),
+        boundary=args.boundary,
         bulk_D=parse_number(args.bulk, "bulk"),
         solver=args.solver,
         max_memory_bytes=memory,

@@ -33,11 +33,14 @@ from pathlib import Path
 import numpy as np
 
 from particlebed.errors import ParameterError, check_range
-from particlebed.network.conductances import PairGeometry, pair_conductances
+from particlebed.network.conductances import PairGeometry, pair_conductances, wall_conductances
 from particlebed.network.solver import face_radii, find_pairs, prepare_hierarchy, solve_plates
 from particlebed.physics.solid import SolidMaterial, load_material
 from particlebed.structure.packing import Packing
 
+#: Boundaries of the heat flow: isothermal slabs of spheres, or isothermal plane walls laid
+#: against the outermost spheres, joined to them by sphere-wall conductances.
+BOUNDARIES = ("slabs", "walls")
 #: Directions of heat flow, by name.
 AXES = {"x": 0, "y": 1, "z": 2}
 #: Pairs closer than this (in D) touch: they get a JKR neck (as in the conduction cube).
@@ -113,7 +116,8 @@ class NetworkFields:
 class NetworkResult:
     """The network of one packing and all its cases. ``timings_s``: ``gas_properties_s``,
     ``pairs_s`` (pairs, necks, Voronoi faces), ``table_s`` (the near-contact table, once per
-    process), ``regions_s`` (bulk and profile shares), ``solid_s`` (the solid-only solves),
+    process), ``regions_s`` (bulk and profile shares), ``walls_s`` (the wall pairs, with
+    walls), ``solid_s`` (the solid-only solves),
     ``hierarchy_s`` (the first condition's pair conductances with the outer film's nodes, and
     the AMG hierarchies), ``setup_s`` (their sum), ``conditions_s``
     (wall seconds per (T0, P), all directions), ``cases_s`` and ``total_s``; process CPU
@@ -133,6 +137,7 @@ class NetworkResult:
     bulk_D: float
     n_bulk_spheres: int
     gas_model: str
+    boundary: str
     memory_estimate_bytes: int
     cases: list[NetworkCase]
     timings_s: dict = field(default_factory=dict)
@@ -219,6 +224,7 @@ def network_conductivity(
     cutoff: str | float = "face",
     max_gap_D: float = 0.5,
     plate_D: float = 0.5,
+    boundary: str = "slabs",
     bulk_D: float = 2.0,
     profile_bin_D: float = 1.0,
     wall_bin_D: float = 0.5,
@@ -252,6 +258,13 @@ def network_conductivity(
         Pairs with a surface gap below this (in D) are neighbours (0 < . <= 1).
     plate_D, bulk_D, profile_bin_D, wall_bin_D, wall_range_D
         Plate slab thickness, bulk margin, k(z) slab, wall band and wall profile range, in D.
+    boundary
+        "slabs" (default): the spheres within ``plate_D`` of the bed's ends are held at T0 and
+        T0 + 1 K, k over the distance of the slabs' mean centre planes; "walls": two
+        isothermal plane walls against the outermost spheres (lowest and highest sphere
+        surface along the direction; for z a lid on the highest sphere), joined to the spheres
+        next to them by sphere-wall conductances (``conductances.wall_conductances``), k over
+        the walls' distance.
     solver
         "auto", "direct" or "amg" (``solver.solve_plates``).
     max_memory_bytes
@@ -299,6 +312,8 @@ def network_conductivity(
     check_range("wall_range", wall_range_D, 0.1, 50.0, unit=" D")
     if solver not in ("auto", "direct", "amg"):
         raise ParameterError("solver", solver, "auto, direct or amg")
+    if boundary not in BOUNDARIES:
+        raise ParameterError("boundary", boundary, " or ".join(BOUNDARIES))
     pk = _read(packing)
     if pk.n_particles < 2:
         raise ParameterError("packing", f"{pk.n_particles} sphere", "at least two spheres")
@@ -342,13 +357,42 @@ def network_conductivity(
     regions = _regions(pk, plate_D, bulk_D)
     timings["regions_s"] = time.perf_counter() - t0
     d = pk.mean_diameter_m
+    walls: dict[str, tuple] = {}
+    if boundary == "walls":
+        # isothermal walls laid against the outermost spheres along each direction
+        t0 = time.perf_counter()
+        eps = sphere_porosity(pk, geom)
+        xs, rs = pk.positions_m, pk.radii_m
+        for name in dirs:
+            ax = AXES[name]
+            walls[name] = tuple(
+                wall_pairs(
+                    pk,
+                    mat,
+                    ax,
+                    float(plane),
+                    sphere_porosity_=eps,
+                    max_gap_D=max_gap_D,
+                    cutoff=cutoff,
+                )
+                for plane in ((xs[:, ax] - rs).min(), (xs[:, ax] + rs).max())
+            )
+        timings["walls_s"] = time.perf_counter() - t0
 
     # --- solid only (linear in k_s: one solve per direction serves every T)
     t0 = time.perf_counter()
     unit_solid = pair_conductances(geom, 1.0, 0.0, 0.0)
     solid = {}
     for name in dirs:
-        sol = _solve_direction(pk, geom, unit_solid.total_W_K, regions, AXES[name], solver)
+        sol = _solve_direction(
+            pk,
+            geom,
+            unit_solid.total_W_K,
+            regions,
+            AXES[name],
+            solver,
+            walls=_wall_h(walls.get(name), 1.0, 0.0, 0.0, gas_model),
+        )
         solid[name] = sol
     timings["solid_s"] = time.perf_counter() - t0
 
@@ -368,10 +412,15 @@ def network_conductivity(
             gi.jump_distance_m,
             gas_model=gas_model,
         )
+        ks0 = mat.conductivity(temps[0] + 0.5)
         for name in dirs:
-            low, high = _plates(pk, regions, AXES[name])
-            h = conductances_first.total_W_K
-            prepare_hierarchy(pk.n_particles, geom.i, geom.j, h, low, high, solver, amg_cache[name])
+            w = _wall_h(
+                walls.get(name), ks0, gi.state.conductivity_W_mK, gi.jump_distance_m, gas_model
+            )
+            n_nodes, i, j, h, low, high, _ = _graph(
+                pk, geom, conductances_first.total_W_K, regions, AXES[name], w
+            )
+            prepare_hierarchy(n_nodes, i, j, h, low, high, solver, amg_cache[name])
     timings["hierarchy_s"] = time.perf_counter() - t0
     timings["setup_cpu_s"] = time.process_time() - c_setup
 
@@ -399,7 +448,14 @@ def network_conductivity(
             for name in dirs:
                 axis = AXES[name]
                 sol = _solve_direction(
-                    pk, geom, cond.total_W_K, regions, axis, solver, amg_cache[name]
+                    pk,
+                    geom,
+                    cond.total_W_K,
+                    regions,
+                    axis,
+                    solver,
+                    amg_cache[name],
+                    _wall_h(walls.get(name), ks, kg, g, gas_model),
                 )
                 s_sol = solid[name]
                 k_s = ks * s_sol["k"]
@@ -450,7 +506,8 @@ def network_conductivity(
     timings["conditions_s"] = condition_s
     timings["conditions_cpu_s"] = condition_cpu_s
     timings["setup_s"] = sum(
-        timings[k] for k in ("pairs_s", "table_s", "regions_s", "solid_s", "hierarchy_s")
+        timings.get(k, 0.0)
+        for k in ("pairs_s", "table_s", "regions_s", "walls_s", "solid_s", "hierarchy_s")
     )
     timings["cases_s"] = time.perf_counter() - t0
     timings["total_s"] = time.perf_counter() - t_start
@@ -486,6 +543,7 @@ def network_conductivity(
         bulk_D=float(bulk_D),
         n_bulk_spheres=int(regions["bulk"].sum()),
         gas_model=gas_model,
+        boundary=boundary,
         memory_estimate_bytes=memory,
         cases=cases,
         timings_s=timings,
@@ -519,21 +577,8 @@ def pair_geometry(
         0.0,
     )
     r_min = np.minimum(ri, rj)
-    # the radical Voronoi face in polar form; directions that no neighbour bounds (towards
-    # a wall, the free surface or the block's outside) end at d / 2, the inscribed radius of
-    # a simple-cubic face, and no direction reaches beyond d / sqrt(2), its corner (a face
-    # open on one side would otherwise run out along its open edges)
     dist = np.linalg.norm(x[j] - x[i], axis=1)
-    cap = dist / np.sqrt(2.0)
-    rho = face_radii(x, r, i, j, cap_m=cap)
-    rho = np.where(
-        np.isfinite(rho), np.minimum(rho, (dist / np.sqrt(2.0))[:, None]), (0.5 * dist)[:, None]
-    )
-    area = np.pi * np.mean(rho**2, axis=1)
-    if cutoff == "face":
-        rc = np.sqrt(np.mean(np.minimum(rho, r_min[:, None]) ** 2, axis=1))
-    else:
-        rc = np.where(area > 0, float(cutoff) * r_min, 0.0)
+    area, rc = _face_area_cutoff(x, r, i, j, dist, r_min, cutoff)
     geom = PairGeometry(
         i=i,
         j=j,
@@ -547,11 +592,115 @@ def pair_geometry(
         face_area_m2=area,
         porosity=np.zeros(i.size),
     )
+    eps = sphere_porosity(packing, geom)
+    return replace(geom, porosity=0.5 * (eps[i] + eps[j]))
+
+
+def _face_area_cutoff(x, r, i, j, dist, r_min, cutoff) -> tuple[np.ndarray, np.ndarray]:
+    """Face area A_ij and film cut-off r_c of the pairs (i, j), m^2 and m: the radical Voronoi
+    face in polar form (:func:`solver.face_radii`); directions that no neighbour bounds
+    (towards a wall, the free surface or the block's outside) end at d / 2, the inscribed
+    radius of a simple-cubic face, and no direction reaches beyond d / sqrt(2), its corner (a
+    face open on one side would otherwise run out along its open edges). r_c: the radius of
+    equal area of the face clipped to the circle of the smaller radius, or ``cutoff`` times
+    that radius."""
+    cap = dist / np.sqrt(2.0)
+    rho = face_radii(x, r, i, j, cap_m=cap)
+    rho = np.where(np.isfinite(rho), np.minimum(rho, cap[:, None]), (0.5 * dist)[:, None])
+    area = np.pi * np.mean(rho**2, axis=1)
+    if cutoff == "face":
+        rc = np.sqrt(np.mean(np.minimum(rho, r_min[:, None]) ** 2, axis=1))
+    else:
+        rc = np.where(area > 0, float(cutoff) * r_min, 0.0)
+    return area, rc
+
+
+def sphere_porosity(packing: Packing, geom: PairGeometry) -> np.ndarray:
+    """Porosity of each sphere's radical Voronoi cell (:func:`cell_volumes`), clipped to
+    0.2..0.9 (0.9 where a cell is open: no faces)."""
     cells = cell_volumes(packing, geom)
     with np.errstate(divide="ignore", invalid="ignore"):
-        eps = 1.0 - 4.0 / 3.0 * np.pi * r**3 / cells
-    eps = np.clip(np.nan_to_num(eps, nan=0.9), 0.2, 0.9)
-    return replace(geom, porosity=0.5 * (eps[i] + eps[j]))
+        eps = 1.0 - 4.0 / 3.0 * np.pi * packing.radii_m**3 / cells
+    return np.clip(np.nan_to_num(eps, nan=0.9), 0.2, 0.9)
+
+
+@dataclass(frozen=True)
+class WallPairs:
+    """The spheres next to one plane wall and their pairs with it: ``sphere`` (indices), the
+    wall's coordinate ``wall_m`` along ``axis``, and ``image``: the pair geometry of each
+    sphere with its mirror image across the wall (``conductances.wall_conductances``)."""
+
+    sphere: np.ndarray
+    axis: int
+    wall_m: float
+    image: PairGeometry
+
+
+def wall_pairs(
+    packing: Packing,
+    material: SolidMaterial,
+    axis: int,
+    wall_m: float,
+    *,
+    sphere_porosity_: np.ndarray | None = None,
+    max_gap_D: float = 0.5,
+    cutoff: str | float = "face",
+    contact_tolerance_D: float = CONTACT_TOLERANCE_D,
+) -> WallPairs:
+    """Pairs of the spheres of ``packing`` with the plane wall at ``wall_m`` (m) along ``axis``,
+    as pairs with their mirror images: the wall is the radical plane of a sphere and its image,
+    so the image pair has the sphere-wall gap twice (2 delta), the sphere's face on the wall
+    (from the Voronoi faces of the spheres near the wall and their images, as
+    :func:`pair_geometry` takes them) and the sphere's Voronoi porosity. A sphere is paired
+    with the wall where 2 delta is below ``max_gap_D`` D (the rule of the sphere pairs); it
+    touches where delta is below ``contact_tolerance_D`` D, with the zero-load JKR neck of a
+    sphere on a plane, R* = R (the wall of the spheres' material)."""
+    from particlebed.physics.contact import effective_modulus, jkr_contact_radius
+
+    x, r = packing.positions_m, packing.radii_m
+    d = packing.mean_diameter_m
+    side = np.sign(np.mean(x[:, axis]) - wall_m) or 1.0  # +1: the bed lies above the wall
+    dist_wall = side * (x[:, axis] - wall_m)
+    # the spheres near the wall and their images (their faces bound the wall faces)
+    near = np.flatnonzero(dist_wall < 2.0 * float(r.max()) + (1.5 + max_gap_D) * d)
+    m = near.size
+    xm = x[near].copy()
+    xm[:, axis] = 2.0 * wall_m - xm[:, axis]
+    xa = np.concatenate([x[near], xm])
+    ra = np.concatenate([r[near], r[near]])
+    ai, aj, gap = find_pairs(xa, ra, max_gap_D * d)
+    own = (aj == ai + m) & (ai < m)
+    dist = np.linalg.norm(xa[aj] - xa[ai], axis=1)
+    area_all, rc_all = _face_area_cutoff(xa, ra, ai, aj, dist, np.minimum(ra[ai], ra[aj]), cutoff)
+    k = ai[own]
+    sphere = near[k]
+    rs = r[sphere]
+    delta = 0.5 * gap[own]
+    contact = delta < contact_tolerance_D * d
+    e_star = effective_modulus(material.youngs_modulus_Pa, material.poisson_ratio)
+    a = np.where(
+        contact,
+        np.asarray(jkr_contact_radius(rs, e_star, material.work_of_adhesion_J_m2), float),
+        0.0,
+    )
+    offset = np.zeros((sphere.size, 3))
+    offset[:, axis] = -2.0 * side * dist_wall[sphere]
+    if sphere_porosity_ is None:
+        sphere_porosity_ = np.full(packing.n_particles, 0.5)
+    image = PairGeometry(
+        i=sphere.astype(np.int32),
+        j=sphere.astype(np.int32),
+        radius_i_m=rs,
+        radius_j_m=rs,
+        gap_m=np.where(contact, 0.0, np.maximum(2.0 * delta, 0.0)),
+        contact=contact,
+        neck_radius_m=a,
+        cutoff_radius_m=rc_all[own],
+        offset_m=offset,
+        face_area_m2=area_all[own],
+        porosity=sphere_porosity_[sphere],
+    )
+    return WallPairs(sphere=sphere, axis=axis, wall_m=float(wall_m), image=image)
 
 
 def _regions(pk: Packing, plate_D: float, bulk_D: float) -> dict:
@@ -654,6 +803,15 @@ def _dipoles(pk, geom, h, temp, axis) -> np.ndarray:
     return np.bincount(geom.i, half, n) + np.bincount(geom.j, half, n)
 
 
+def _wall_h(pair_of_walls, ks, kg, g, gas_model):
+    """((WallPairs, H) of the low wall, of the high wall) at one condition, or None (slabs)."""
+    if pair_of_walls is None:
+        return None
+    return tuple(
+        (w, wall_conductances(w.image, ks, kg, g, gas_model=gas_model)) for w in pair_of_walls
+    )
+
+
 def _plates(pk: Packing, regions: dict, axis: int) -> tuple[np.ndarray, np.ndarray]:
     """The spheres of the cold and the hot plate along ``axis`` (centres within the plate
     thickness of the bed's ends)."""
@@ -663,13 +821,33 @@ def _plates(pk: Packing, regions: dict, axis: int) -> tuple[np.ndarray, np.ndarr
     return low, high
 
 
-def _solve_direction(pk, geom, h, regions, axis, method, cache=None) -> dict:
-    """Plates along ``axis``, the solve, the whole-bed and the bulk k (``cache``: kept per
-    direction by the caller, for the AMG hierarchy)."""
+def _graph(pk, geom, h, regions, axis, walls=None):
+    """The Kirchhoff graph along ``axis``: (nodes, i, j, H, low, high, length). Slabs (no
+    ``walls``): the plates' spheres are the low and high nodes, the length is between their
+    mean centre planes. Walls (``walls`` = (WallPairs, H) of the low and the high wall): two
+    more nodes, the walls, joined to their spheres; the length is between the walls."""
     x = pk.positions_m
-    low, high = _plates(pk, regions, axis)
-    sol = solve_plates(pk.n_particles, geom.i, geom.j, h, low, high, method, cache)
-    length = float(x[high, axis].mean() - x[low, axis].mean())
+    n = pk.n_particles
+    if walls is None:
+        low, high = _plates(pk, regions, axis)
+        length = float(x[high, axis].mean() - x[low, axis].mean())
+        return n, geom.i, geom.j, h, low, high, length
+    (w_lo, h_lo), (w_hi, h_hi) = walls
+    i = np.concatenate([geom.i, w_lo.sphere, w_hi.sphere])
+    j = np.concatenate(
+        [geom.j, np.full(w_lo.sphere.size, n, np.int32), np.full(w_hi.sphere.size, n + 1, np.int32)]
+    )
+    hh = np.concatenate([h, h_lo, h_hi])
+    return n + 2, i, j, hh, np.array([n]), np.array([n + 1]), w_hi.wall_m - w_lo.wall_m
+
+
+def _solve_direction(pk, geom, h, regions, axis, method, cache=None, walls=None) -> dict:
+    """Plates (or walls: :func:`_graph`) along ``axis``, the solve, the whole-bed and the bulk
+    k (``cache``: kept per direction by the caller, for the AMG hierarchy)."""
+    n_nodes, i, j, hh, low, high, length = _graph(pk, geom, h, regions, axis, walls)
+    sol = solve_plates(n_nodes, i, j, hh, low, high, method, cache)
+    if n_nodes > pk.n_particles:  # the wall nodes' temperatures are the walls'
+        sol = replace(sol, temperature=sol.temperature[: pk.n_particles])
     others = [k for k in range(3) if k != axis]
     area = float(np.prod(regions["extent"][others]))
     k_whole = sol.heat_in_W_K * length / area if length > 0 else np.nan

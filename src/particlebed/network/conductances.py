@@ -46,9 +46,22 @@ Sphere body
     simple-cubic lattice (contacts opposite each other) and an approximation for contacts at
     other angles. It is in series: H = 1 / (1 / H_inner + S_i + S_j).
 
+Sphere and wall
+    An isothermal plane wall (a plate conducting much better than the bed) is a mirror plane:
+    a sphere at the gap delta from it, with its image across it, is a pair of equal spheres
+    at the gap 2 delta whose radical plane is the wall and stays at the wall's temperature by
+    symmetry. The sphere-wall conductance is twice that pair's (:func:`wall_conductances`):
+    the neck 4 k_s a (one half-space, Holm), the film to the plane delta + R - sqrt(R^2 - r^2)
+    with the spreading of the same inner problem (R_eq = R, its image's film halved), the
+    sphere's body once, the gas matrix over the sphere's face on the wall. The jump distance
+    of the image pair is 2 g, so that the film to the wall has a jump at the wall as well as
+    at the sphere, k_g / (h + 2 g), as between two spheres. The neck is the zero-load JKR
+    circle of a sphere on a plane, R* = R (2^(2/3) times a sphere pair's).
+
 Radiation is not a pair conductance here: k_r (``physics/radiation.py``) is added to k_eff.
 """
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -195,8 +208,9 @@ def outer_film(
     return gas_conductivity_W_mK * integrand.sum(axis=1, dtype=np.float64)
 
 
-#: The condition-independent nodes of :func:`outer_film` of the last geometries (float32,
-#: pairs x OUTER_NODES each: about 200 bytes per pair).
+#: The condition-independent nodes of :func:`outer_film` per live geometry (float32,
+#: pairs x OUTER_NODES each: about 200 bytes per pair); an entry goes with its geometry
+#: (weak reference), so a bed's sphere pairs and its wall pairs are cached side by side.
 _OUTER_CACHE: dict[int, tuple] = {}
 
 
@@ -205,7 +219,7 @@ def _outer_nodes(geometry: PairGeometry):
     h(r), the mid-plane pore size l(r) and the parabola delta + r^2/R_eq (float32)."""
     key = id(geometry)
     hit = _OUTER_CACHE.get(key)
-    if hit is not None and hit[0] is geometry:
+    if hit is not None and hit[0]() is geometry:
         return hit[1]
     t, w = np.polynomial.legendre.leggauss(OUTER_NODES)
     a = geometry.neck_radius_m[:, None]
@@ -222,10 +236,32 @@ def _outer_nodes(geometry: PairGeometry):
     parab = gap + r**2 / geometry.equivalent_radius_m[:, None]
     rw = 2.0 * np.pi * r * 0.5 * w[None, :] * jac
     nodes = tuple(v.astype(np.float32) for v in (rw, h, pore, parab))
-    if len(_OUTER_CACHE) >= 2:
-        _OUTER_CACHE.pop(next(iter(_OUTER_CACHE)))
-    _OUTER_CACHE[key] = (geometry, nodes)
+    _OUTER_CACHE[key] = (weakref.ref(geometry), nodes)
+    weakref.finalize(geometry, _OUTER_CACHE.pop, key, None)
     return nodes
+
+
+def wall_conductances(
+    image_geometry: PairGeometry,
+    solid_conductivity_W_mK: float,
+    gas_conductivity_W_mK: float,
+    jump_distance_m: float,
+    matrix_coefficient: float = MATRIX_COEFFICIENT,
+    gas_model: str = "knudsen",
+) -> np.ndarray:
+    """Sphere-wall conductances, W/K, of spheres next to an isothermal plane wall, given as the
+    pairs with their mirror images (``image_geometry``: gap 2 delta, R_i = R_j, the JKR neck
+    of a sphere on a plane; ``network.api.wall_pairs``): twice the image pair's conductance
+    with the jump distance 2 g (module docstring, "Sphere and wall")."""
+    pc = pair_conductances(
+        image_geometry,
+        solid_conductivity_W_mK,
+        gas_conductivity_W_mK,
+        2.0 * float(jump_distance_m),
+        matrix_coefficient,
+        gas_model,
+    )
+    return 2.0 * pc.total_W_K
 
 
 def body_resistance(
