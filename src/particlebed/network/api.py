@@ -3,11 +3,14 @@
 :func:`network_conductivity` takes a packing (a :class:`~particlebed.structure.packing.Packing`
 or a CSV / LIGGGHTS dump file), finds the neighbour pairs, gives each pair its conductance
 (``network/conductances.py``), holds two slabs of spheres at 0 and 1 K apart (the first
-``plate_D`` D of centres at each end of the bed along the direction) and solves Kirchhoff's
-laws (``network/solver.py``) for every (T0, P) and direction. Per case it reports
+``plate_D`` D of centres at each end of the bed along the direction; or, with
+``boundary="walls"``, two isothermal plane walls against the outermost spheres, joined to them
+by sphere-wall conductances) and solves Kirchhoff's laws (``network/solver.py``) for every
+(T0, P) and direction. Per case it reports
 
 - ``k_sg_W_mK``: the whole bed between the plates, Q H / (A dT), H the distance between the
-  plates' mean centre planes, A the bed's cross-section (extent of the centres plus one D);
+  plates' mean centre planes (or the walls), A the bed's cross-section (extent of the centres
+  plus one D);
 - ``k_sg_bulk_W_mK``: the bulk region (``bulk_D`` D from every side of the bed): the mean
   flux there, sum over pairs of Q_ij l_ij / V, over the mean temperature gradient (least
   squares over the bulk's spheres);

@@ -18,12 +18,13 @@ Gas film and spreading (the near-contact, "inner" problem)
     (``physics.gas.gas_interface(...).jump_distance_m``). Both gas models of the FEM give this
     per-area conductance across a parallel gap exactly (``physics/rarefaction.py``), so the
     network is the same for both. The film is integrated from the neck out to the cut-off radius
-    r_c (``solver.cutoff_radii``: the inscribed radius of the pair's radical Voronoi face, at
-    most the smaller radius). The plain film integral overstates the pair by 15-85 % for silica
-    in N2, because near the contact the solid, not the gas, limits the flux (the flux must
-    spread from a small spot into the sphere). The exact answer of that problem - two
-    half-spaces, the parabolic film h = delta + r^2 / R_eq and the neck, solved by collocation in
-    ``network/inner.py`` - is tabulated once as eta = F / F_reg and applied here:
+    r_c (``api.pair_geometry`` from ``solver.face_radii``: the radius of equal area of the
+    pair's radical Voronoi face, clipped to the smaller radius). The plain film integral
+    overstates the pair by 15-85 % for silica in N2, because near the contact the solid, not
+    the gas, limits the flux (the flux must spread from a small spot into the sphere). The
+    exact answer of that problem - two half-spaces, the parabolic film h = delta + r^2 / R_eq
+    and the neck, solved by collocation in ``network/inner.py`` - is tabulated once as
+    eta = F / F_reg and applied here:
 
         H_inner = eta * [2 k_s a + pi k_g R_eq ln((r_c^2 + R_eq (2 g + delta) + L^2)
                                                   / (a^2 + R_eq (2 g + delta) + L^2))],
