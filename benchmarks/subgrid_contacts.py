@@ -45,7 +45,10 @@ def resolution_of(spec: str) -> tuple[str, MeshResolution]:
     for k, v in kw.items():
         if k not in types:
             raise SystemExit(f"unknown MeshResolution field {k}")
-        parsed[k] = v == "True" if v in ("True", "False") else float(v)
+        if v in ("True", "False", "None"):
+            parsed[k] = {"True": True, "False": False, "None": None}[v]
+        else:
+            parsed[k] = float(v)
     return spec, replace(base, contacts=contacts, **parsed)
 
 
