@@ -49,17 +49,22 @@ def packing_table(structures: dict[float, dict]) -> str:
 
 
 def contribution_table(rows: list[dict], pressure_Pa: float = 101325.0) -> str:
-    """Markdown table of k_s / k_g / k_r shares of k_eff at one pressure."""
+    """Markdown table of k_s / k_g / k_r shares of k_eff at one pressure, with the model of
+    each row (fem: the cube; network: the whole bed's thermal network)."""
     lines = [
-        "| structure | D (um) | T0 (C) | k_eff (W/m K) | k_s % | k_g % | k_r % |",
-        "|---|---|---|---|---|---|---|",
+        "| structure | model | D (um) | T0 (C) | k_eff (W/m K) | k_s % | k_g % | k_r % |",
+        "|---|---|---|---|---|---|---|---|",
     ]
-    for r in sorted(rows, key=lambda r: (r["structure"], r["diameter_m"], r["temperature_K"])):
+
+    def order(r):  # the models of one structure and T0 side by side
+        return (r["structure"], r["diameter_m"], r["temperature_K"], _model(r))
+
+    for r in sorted(rows, key=order):
         if not np.isclose(r["pressure_Pa"], pressure_Pa, rtol=1e-6):
             continue
         k = r["k_eff_W_mK"]
         lines.append(
-            f"| {r['structure']} | {r['diameter_m'] * 1e6:.3g} | "
+            f"| {r['structure']} | {_model(r)} | {r['diameter_m'] * 1e6:.3g} | "
             f"{r['temperature_K'] - 273.15:.0f} | "
             f"{k:.4f} | {100 * r['k_s_W_mK'] / k:.1f} | {100 * r['k_g_W_mK'] / k:.1f} | "
             f"{100 * r['k_r_W_mK'] / k:.1f} |"
@@ -67,26 +72,32 @@ def contribution_table(rows: list[dict], pressure_Pa: float = 101325.0) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _model(row: dict) -> str:
+    """The model of a row (rows of runs before the model column: fem)."""
+    return row.get("model", "fem")
+
+
 def polydisperse_table(rows: list[dict], temperature_K: float = 300.15) -> str:
-    """Markdown: monodisperse (dem) against polydisperse (dem_poly) beds, per D and pressure."""
+    """Markdown: monodisperse (dem) against polydisperse (dem_poly) beds, per D, pressure and
+    model (each model's rows against their own)."""
     lines = [
-        "| D (um) | P (Torr) | density mono | density poly | CN mono | CN poly | "
+        "| D (um) | model | P (Torr) | density mono | density poly | CN mono | CN poly | "
         "k_eff mono | k_eff poly | difference % |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     mono = {
-        (r["diameter_m"], r["pressure_Pa"]): r
+        (r["diameter_m"], _model(r), r["pressure_Pa"]): r
         for r in rows
         if r["structure"] == "dem" and np.isclose(r["temperature_K"], temperature_K)
     }
-    for r in sorted(rows, key=lambda r: (r["diameter_m"], r["pressure_Pa"])):
+    for r in sorted(rows, key=lambda r: (r["diameter_m"], _model(r), r["pressure_Pa"])):
         if r["structure"] != "dem_poly" or not np.isclose(r["temperature_K"], temperature_K):
             continue
-        m = mono.get((r["diameter_m"], r["pressure_Pa"]))
+        m = mono.get((r["diameter_m"], _model(r), r["pressure_Pa"]))
         if m is None:
             continue
         lines.append(
-            f"| {r['diameter_m'] * 1e6:.3g} | {r['pressure_Pa'] / TORR:.3g} | "
+            f"| {r['diameter_m'] * 1e6:.3g} | {_model(r)} | {r['pressure_Pa'] / TORR:.3g} | "
             f"{m['packing_density']:.3f} | {r['packing_density']:.3f} | "
             f"{m['coordination_number']:.2f} | {r['coordination_number']:.2f} | "
             f"{m['k_eff_W_mK']:.4f} | {r['k_eff_W_mK']:.4f} | "
@@ -232,12 +243,12 @@ def write_report(
     if deviations:
         parts.append("\n## Deviation from measurements (paper Eq. 10)\n")
         parts.append(
-            "| structure | D (um) | T0 (C) | P (Torr) | k_calc | k_exp | deviation % |\n"
-            "|---|---|---|---|---|---|---|\n"
+            "| structure | model | D (um) | T0 (C) | P (Torr) | k_calc | k_exp | deviation % |\n"
+            "|---|---|---|---|---|---|---|---|\n"
         )
         for r in deviations:
             parts.append(
-                f"| {r['structure']} | {r['diameter_m'] * 1e6:.3g} | "
+                f"| {r['structure']} | {_model(r)} | {r['diameter_m'] * 1e6:.3g} | "
                 f"{r['temperature_K'] - 273.15:.0f} | {r['pressure_Pa'] / TORR:.3g} | "
                 f"{r['k_eff_W_mK']:.4f} | {r['k_exp_W_mK']:.4f} | "
                 f"{100 * r['deviation']:.1f} |\n"

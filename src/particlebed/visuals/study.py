@@ -12,6 +12,10 @@ TORR = 101325.0 / 760.0
 STYLE = {"dem": "-", "sc": "--", "bcc": "-.", "fcc": ":", "dem_poly": (0, (5, 1, 1, 1))}
 MARKER = {"dem": "o", "sc": "s", "bcc": "^", "fcc": "D", "dem_poly": "v"}
 LABEL = {"dem": "DEM bed", "sc": "SC lattice", "bcc": "BCC", "fcc": "FCC", "dem_poly": "DEM poly"}
+#: The network's rows (``model`` network: the whole bed's thermal network) beside the FEM's:
+#: a dash-dot-dot line and open markers of their structure (Fig. 4), hatched bars (Fig. 6).
+NETWORK_STYLE = (0, (6, 1.5, 1, 1.5, 1, 1.5))
+NETWORK_HATCH = "////"
 #: Font sizes at the size the figures are written (dpi 110): ticks, labels, titles, legends.
 FONT = {"tick": 8, "label": 9, "title": 10, "legend": 8}
 
@@ -33,14 +37,33 @@ def _save(fig, path) -> Path:
 
 
 def _sel(rows, **kw):
+    def value(r, k):
+        return _model(r) if k == "model" else r[k]
+
     return [
         r
         for r in rows
         if all(
-            np.isclose(r[k], v, rtol=1e-6) if isinstance(v, float) else r[k] == v
+            np.isclose(r[k], v, rtol=1e-6) if isinstance(v, float) else value(r, k) == v
             for k, v in kw.items()
         )
     ]
+
+
+def _model(row: dict) -> str:
+    """The model of a row (rows of runs before the model column: fem)."""
+    return row.get("model", "fem")
+
+
+def _series(rows) -> list[tuple[str, str]]:
+    """The (structure, model) pairs of ``rows``: each a line of its own, FEM before network."""
+    return sorted({(r["structure"], _model(r)) for r in rows})
+
+
+def _series_label(structure: str, model: str, models: set) -> str:
+    """Legend name of a series: the structure's, with its model when the rows have several."""
+    name = LABEL.get(structure, structure)
+    return f"{name} ({'FEM' if model == 'fem' else model})" if len(models) > 1 else name
 
 
 def _spread(rr, key: str) -> np.ndarray | None:
@@ -50,19 +73,21 @@ def _spread(rr, key: str) -> np.ndarray | None:
     return v if np.isfinite(v).any() else None
 
 
-def _k_eff_line(ax, x, rr, structure: str, color: str) -> None:
+def _k_eff_line(ax, x, rr, structure: str, color: str, model: str = "fem") -> None:
     """k_eff of ``rr`` against ``x``, with the standard deviation over seeds or cubes
     (``k_eff_std_W_mK``, written by ``--seeds N`` and ``--cubes N``) as error bars where the
-    rows have it."""
+    rows have it; network rows dash-dot-dotted with open markers."""
     yerr = _spread(rr, "k_eff_std_W_mK")
+    network = model != "fem"
     ax.errorbar(
         x,
         [r["k_eff_W_mK"] for r in rr],
         yerr=yerr,
-        ls=STYLE.get(structure, "-"),
+        ls=NETWORK_STYLE if network else STYLE.get(structure, "-"),
         color=color,
         marker=MARKER.get(structure, "o"),
-        ms=3.5,
+        mfc="white" if network else color,
+        ms=4.0 if network else 3.5,
         lw=1.3,
         capsize=2 if yerr is not None else 0,
     )
@@ -76,23 +101,26 @@ def _style_axes(ax, title: str, xlabel: str, ylabel: str) -> None:
     ax.grid(alpha=0.25, lw=0.5)
 
 
-def _shared_legend(fig, colours: dict[str, str], structures, zbs: bool, measured: bool) -> None:
+def _shared_legend(fig, colours: dict[str, str], series, zbs: bool, measured: bool) -> None:
     """One legend below the panels: a colour per pressure (or size), a line style and marker
-    per structure (long handles, so the dash shows beside the marker), ZBS and measurements."""
+    per (structure, model) series (long handles, so the dash shows beside the marker), ZBS
+    and measurements."""
     from matplotlib.lines import Line2D
 
+    models = {m for _, m in series}
     handles = [Line2D([], [], color=c, lw=2.5, label=name) for name, c in colours.items()]
     handles += [
         Line2D(
             [],
             [],
             color="0.2",
-            ls=STYLE.get(s, "-"),
+            ls=STYLE.get(s, "-") if m == "fem" else NETWORK_STYLE,
             marker=MARKER.get(s, "o"),
+            mfc="0.2" if m == "fem" else "white",
             ms=4,
-            label=LABEL.get(s, s),
+            label=_series_label(s, m, models),
         )
-        for s in structures
+        for s, m in series
     ]
     if zbs:
         handles.append(Line2D([], [], color="0.2", ls=":", lw=1.2, label="ZBS (VDI)"))
@@ -140,21 +168,24 @@ def plot_k_vs_temperature(rows: list[dict], path: str | Path, measurements=None)
     plt = _plt()
     sizes = sorted({r["diameter_m"] for r in rows})
     structures = sorted({r["structure"] for r in rows})
+    series = _series(rows)
     pressures = sorted({r["pressure_Pa"] for r in rows}, reverse=True)
     fig, axes = plt.subplots(1, len(sizes), figsize=(4.4 * len(sizes), 4.1), squeeze=False)
     zbs_drawn = measured_drawn = False
     for ax, d in zip(axes[0], sizes, strict=True):
         for ci, P in enumerate(pressures):
-            for s in structures:
+            zbs_of = set()  # ZBS once per structure (its models share the density)
+            for s, m in series:
                 rr = sorted(
-                    _sel(rows, diameter_m=d, pressure_Pa=P, structure=s),
+                    _sel(rows, diameter_m=d, pressure_Pa=P, structure=s, model=m),
                     key=lambda r: r["temperature_K"],
                 )
                 if not rr:
                     continue
                 t = [r["temperature_K"] - 273.15 for r in rr]
-                _k_eff_line(ax, t, rr, s, f"C{ci}")
-                if s == "dem" or len(structures) == 1:
+                _k_eff_line(ax, t, rr, s, f"C{ci}", m)
+                if (s == "dem" or len(structures) == 1) and s not in zbs_of:
+                    zbs_of.add(s)
                     zbs = [r.get("k_zbs_W_mK") for r in rr]
                     zbs = [np.nan if z is None else z for z in zbs]
                     if np.isfinite(zbs).any():
@@ -177,7 +208,7 @@ def plot_k_vs_temperature(rows: list[dict], path: str | Path, measurements=None)
                 measured_drawn = True
         _style_axes(ax, f"D = {d * 1e6:.3g} um", "T0 (C)", "k_eff (W/m K)")
     colours = {f"{P / TORR:.3g} Torr": f"C{ci}" for ci, P in enumerate(pressures)}
-    _shared_legend(fig, colours, structures, zbs_drawn, measured_drawn)
+    _shared_legend(fig, colours, series, zbs_drawn, measured_drawn)
     return _save(fig, path)
 
 
@@ -192,21 +223,24 @@ def plot_k_vs_pressure(
     temps = [t for t in temps if _sel(rows, temperature_K=float(t))]
     sizes = sorted({r["diameter_m"] for r in rows})
     structures = sorted({r["structure"] for r in rows})
+    series = _series(rows)
     n = max(len(temps), 1)
     fig, axes = plt.subplots(1, n, figsize=(4.4 * n, 4.1), squeeze=False)
     zbs_drawn = measured_drawn = False
     for ax, T in zip(axes[0], temps, strict=False):
         for ci, d in enumerate(sizes):
-            for s in structures:
+            zbs_of = set()  # ZBS once per structure (its models share the density)
+            for s, m in series:
                 rr = sorted(
-                    _sel(rows, diameter_m=d, temperature_K=float(T), structure=s),
+                    _sel(rows, diameter_m=d, temperature_K=float(T), structure=s, model=m),
                     key=lambda r: r["pressure_Pa"],
                 )
                 if not rr:
                     continue
                 p_torr = [r["pressure_Pa"] / TORR for r in rr]
-                _k_eff_line(ax, p_torr, rr, s, f"C{ci}")
-                if s == "dem" or len(structures) == 1:
+                _k_eff_line(ax, p_torr, rr, s, f"C{ci}", m)
+                if (s == "dem" or len(structures) == 1) and s not in zbs_of:
+                    zbs_of.add(s)
                     zbs = [np.nan if r.get("k_zbs_W_mK") is None else r["k_zbs_W_mK"] for r in rr]
                     if np.isfinite(zbs).any():
                         ax.plot(p_torr, zbs, ":", color=f"C{ci}", lw=1.2)
@@ -230,14 +264,15 @@ def plot_k_vs_pressure(
         gas = rows[0].get("gas", "gas") if rows else "gas"
         _style_axes(ax, f"T0 = {T - 273.15:.0f} C", f"{gas} pressure (Torr)", "k_eff (W/m K)")
     colours = {f"D = {d * 1e6:.3g} um": f"C{ci}" for ci, d in enumerate(sizes)}
-    _shared_legend(fig, colours, structures, zbs_drawn, measured_drawn)
+    _shared_legend(fig, colours, series, zbs_drawn, measured_drawn)
     return _save(fig, path)
 
 
 def plot_contributions(rows: list[dict], path: str | Path, pressure_Pa: float = 101325.0) -> Path:
     """Stacked shares of k_s, k_g, k_r in k_eff at one pressure, per size and structure
-    (Fig. 6). Where the rows have standard deviations (``--seeds N``, ``--cubes N``), the
-    top of the k_s and of the k_g segment carry error bars of ``k_s_std_W_mK`` and
+    (Fig. 6); the network's rows (``model`` network) hatched, each beside the FEM's of its
+    structure and T0. Where the rows have standard deviations (``--seeds N``, ``--cubes N``),
+    the top of the k_s and of the k_g segment carry error bars of ``k_s_std_W_mK`` and
     ``k_g_std_W_mK`` as shares of the mean k_eff."""
     plt = _plt()
     sizes = sorted({r["diameter_m"] for r in rows})
@@ -247,16 +282,25 @@ def plot_contributions(rows: list[dict], path: str | Path, pressure_Pa: float = 
     for ax, d in zip(axes[0], sizes, strict=True):
         rr = sorted(
             _sel(rows, diameter_m=d, pressure_Pa=pressure_Pa),
-            key=lambda r: (r["structure"], r["temperature_K"]),
+            key=lambda r: (r["structure"], r["temperature_K"], _model(r)),
         )
-        labels = [f"{r['structure']} {r['temperature_K'] - 273.15:.0f} C" for r in rr]
+        network = [_model(r) != "fem" for r in rr]
+        labels = [
+            f"{r['structure']}{' net' if net else ''} {r['temperature_K'] - 273.15:.0f} C"
+            for r, net in zip(rr, network, strict=True)
+        ]
         x = np.arange(len(rr))
         bottom = np.zeros(len(rr))
         k_eff = np.array([r["k_eff_W_mK"] for r in rr])
         spread_shown = False
         for key, name in (("k_s_W_mK", "k_s solid"), ("k_g_W_mK", "k_g gas"), ("k_r_W_mK", "k_r")):
             share = np.array([100 * r[key] / r["k_eff_W_mK"] for r in rr])
-            ax.bar(x, share, bottom=bottom, label=name)
+            bars = ax.bar(x, share, bottom=bottom, label=name)
+            for bar, net in zip(bars, network, strict=True):
+                if net:
+                    bar.set_hatch(NETWORK_HATCH)
+                    bar.set_edgecolor("white")
+                    bar.set_linewidth(0)
             bottom += share
             std = _spread(rr, key.replace("_W_mK", "_std_W_mK"))
             if std is not None:  # the spread of this part, at the top of its segment
@@ -279,6 +323,11 @@ def plot_contributions(rows: list[dict], path: str | Path, pressure_Pa: float = 
         ax.set_title(f"D = {d * 1e6:.3g} um", fontsize=FONT["title"])
         ax.set_ylim(0, 118)  # room for the legend above the bars
         handles, names = ax.get_legend_handles_labels()  # the parts first, the spread last
+        if any(network):
+            from matplotlib.patches import Patch
+
+            handles.append(Patch(facecolor="0.6", hatch=NETWORK_HATCH, edgecolor="white"))
+            names.append("network")
         order = sorted(range(len(names)), key=lambda i: names[i].startswith("\u00b1"))
         ax.legend(
             [handles[i] for i in order],
@@ -296,32 +345,37 @@ def plot_contributions(rows: list[dict], path: str | Path, pressure_Pa: float = 
 
 def plot_deviation(dev: list[dict], path: str | Path) -> Path:
     """Relative deviation from measurements (paper Eq. 10, Fig. 5): a colour per pressure, a
-    marker per structure, open markers side by side around each temperature so that equal
-    values stay visible."""
+    marker per structure, open markers (the network's rows: filled) side by side around each
+    temperature so that equal values stay visible."""
     plt = _plt()
     sizes = sorted({r["diameter_m"] for r in dev}) or [0.0]
-    structures = sorted({r["structure"] for r in dev})
+    series = _series(dev)
     pressures = sorted({round(r["pressure_Pa"], 6) for r in dev})
     fig, axes = plt.subplots(1, len(sizes), figsize=(4.4 * len(sizes), 4.0), squeeze=False)
-    groups = [(s, P) for s in structures for P in pressures]
+    groups = [(s, m, P) for s, m in series for P in pressures]
     t_all = sorted({r["temperature_K"] for r in dev})
     step = (np.diff(t_all).min() if len(t_all) > 1 else 100.0) * 0.7 / max(len(groups), 1)
     for ax, d in zip(axes[0], sizes, strict=True):
         rr = [r for r in dev if np.isclose(r["diameter_m"], d)]
-        for gi, (s, P) in enumerate(groups):
-            pts = [r for r in rr if r["structure"] == s and np.isclose(r["pressure_Pa"], P)]
+        for gi, (s, m, P) in enumerate(groups):
+            pts = [
+                r
+                for r in rr
+                if r["structure"] == s and _model(r) == m and np.isclose(r["pressure_Pa"], P)
+            ]
             if not pts:
                 continue
             offset = (gi - (len(groups) - 1) / 2) * step
+            colour = f"C{pressures.index(round(P, 6))}"
             ax.plot(
                 [r["temperature_K"] - 273.15 + offset for r in pts],
                 [100 * r["deviation"] for r in pts],
                 ls="none",
                 marker=MARKER.get(s, "o"),
-                mfc="none",
+                mfc="none" if m == "fem" else colour,
                 mew=1.4,
                 ms=6,
-                color=f"C{pressures.index(round(P, 6))}",
+                color=colour,
                 alpha=0.9,
             )
         _style_axes(ax, f"D = {d * 1e6:.3g} um", "T0 (C)", "|k_calc - k_exp| / k_exp (%)")
@@ -332,6 +386,7 @@ def plot_deviation(dev: list[dict], path: str | Path) -> Path:
         Line2D([], [], color=f"C{i}", lw=2.5, label=f"{P / TORR:.3g} Torr")
         for i, P in enumerate(pressures)
     ]
+    models = {m for _, m in series}
     handles += [
         Line2D(
             [],
@@ -339,10 +394,10 @@ def plot_deviation(dev: list[dict], path: str | Path) -> Path:
             color="0.2",
             ls="none",
             marker=MARKER.get(s, "o"),
-            mfc="none",
-            label=LABEL.get(s, s),
+            mfc="none" if m == "fem" else "0.2",
+            label=_series_label(s, m, models),
         )
-        for s in structures
+        for s, m in series
     ]
     _legend_below(fig, handles)
     return _save(fig, path)
