@@ -539,6 +539,8 @@ def bad_files(tmp_path_factory):
         "table": "conditions = 5\n",
         "ks": "[bed]\nk_s_W_mK = inf\n",
         "cubes": "[conduction]\ncubes = 65\n",
+        "model": '[conduction]\nmodel = "finite"\n',
+        "netcubes": '[conduction]\nmodel = "network"\ncubes = 2\n',
     }
     for name, text in configs.items():
         (d / f"{name}.toml").write_text(text)
@@ -644,6 +646,11 @@ BAD_INVOCATIONS = [
     "run @small.toml --cubes 2.5",
     "run @small.toml --cubes 6",  # at most 1 x 1 x 5 cubes of 2.5 D: 600 spheres in 7 x 7 D
     "run @small.toml --cubes 2 --seeds 2",  # seeds or cubes, not both
+    # --model fem|network|both ([conduction] model); the network takes the whole bed: no cubes
+    "run @model.toml",
+    "run @netcubes.toml",
+    "run @small.toml --model fem2",
+    "run @small.toml --model network --cubes 2",
     "run @small.toml --out @afile",
     "run @small.toml --out /proc/particlebed-test",
     "run @small.toml --measurements @meas_k0.csv",
@@ -655,6 +662,8 @@ BAD_INVOCATIONS = [
     "reproduce --out @afile",
     "reproduce --cubes 0",
     "reproduce --cubes 1.5",
+    "reproduce --model nework",
+    "reproduce --model network --cubes 2",
     # hot wire
     f"{SIM} --points 10.7",
     f"{SIM} --points 1e999",
@@ -693,6 +702,7 @@ def no_long_work(monkeypatch):
     import particlebed.conduction.mesh
     import particlebed.conduction.study
     import particlebed.dem.engine
+    import particlebed.network
     import particlebed.reproduce
 
     monkeypatch.setattr(particlebed.dem.engine.PourSimulation, "run", stop)
@@ -704,6 +714,7 @@ def no_long_work(monkeypatch):
         (particlebed.calibrate, "calibrate_cohesion"),
         (particlebed.calibrate, "calibrate_cohesion_sizes"),
         (particlebed.reproduce, "reproduce"),
+        (particlebed.network, "network_conductivity"),
     ]:
         monkeypatch.setattr(mod, name, stop)
 

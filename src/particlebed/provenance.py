@@ -36,6 +36,9 @@ NUMERICS = {
     # 3: curve sizes integrated to 1e-3 (gmsh's Mesh.LcIntegrationPrecision), cap fields
     "mesh": 3,
     "case": 1,
+    # the DEM bed's thermal network in a study (particlebed.network; study.network_case_key):
+    # raise it with any change of the network's physics or solver that alters its numbers
+    "network": 1,
 }
 
 #: Libraries whose versions summaries record.

@@ -44,6 +44,9 @@ class ReproduceTask:
     study_overrides: tuple = ()
     #: Non-overlapping cubes of the DEM bed (StudyConfig.cubes); the SC cell is one.
     cubes: int = 1
+    #: The DEM bed's model (StudyConfig.model): fem, network (the whole bed's thermal network)
+    #: or both; the SC cell is FEM.
+    model: str = "fem"
 
     @property
     def label(self) -> str:
@@ -90,6 +93,8 @@ def task_configs(task: ReproduceTask):
     )
     if task.cubes != 1:
         study_setup["cubes"] = task.cubes
+    if task.model != "fem":
+        study_setup["model"] = task.model
     study_setup.update(task.study_overrides)
     if task.structure is not None:
         study_setup["structures"] = (task.structure,)
@@ -103,7 +108,7 @@ def pour_task(task: ReproduceTask) -> float:
 
     t0 = time.perf_counter()
     study, dem = task_configs(task)
-    if "dem" in study.structures:
+    if "dem" in study.structures:  # the FEM cube's bed or the network's
         folder = ensure_packing(dem, Path(task.out_dir) / task.label, load_material(study.solid))
         if study.cubes > 1:  # the cubes must fit the poured bed: refused before any meshing
             from particlebed.conduction.geometry import cube_centres
@@ -146,6 +151,7 @@ def reproduce(
     dem_overrides: dict | None = None,
     study_overrides: dict | None = None,
     cubes: int = 1,
+    model: str = "fem",
 ) -> ReproduceResult:
     """Run the paper's study into ``out_dir`` (see module docstring); tables and figures are
     written by :func:`particlebed.report.write_study_outputs`.
@@ -160,6 +166,9 @@ def reproduce(
     (:func:`~particlebed.study.check_cube_fits`) and checked on each poured bed before any
     meshing: with ``cubes`` > 1 the beds are poured first, as with ``workers`` > 1 (on Dask
     each DEM task checks its own bed before meshing it).
+    ``model``: what gives the DEM beds' rows (:data:`particlebed.study.MODELS`): ``"fem"``
+    (default, the cubes), ``"network"`` (the thermal network of each whole poured bed, no DEM
+    cube) or ``"both"``; rows say which in their ``model`` column, the SC cells are FEM.
     ``out_dir`` is locked for the run (:func:`particlebed.io.lock.folder_lock`); with
     ``dask_address`` the workers must see it at the same path (a shared file system)."""
     from particlebed.errors import ParameterError
@@ -172,6 +181,9 @@ def reproduce(
     check_gas_model(gas_model)
     if isinstance(cubes, bool) or int(check_range("cubes", cubes, 1, 64)) != cubes:
         raise ParameterError("cubes", cubes, "an integer >= 1 and <= 64")
+    from particlebed.study import check_model
+
+    check_model(model, cubes)
     for d in diameters or ():
         if d not in PAPER_D:
             raise ParameterError("diameters", d, "some of " + ", ".join(f"{x:g}" for x in PAPER_D))
@@ -180,6 +192,7 @@ def reproduce(
         dem_overrides=tuple(sorted((dem_overrides or {}).items())),
         study_overrides=tuple(sorted((study_overrides or {}).items())),
         cubes=int(cubes),
+        model=model,
     )
     beds = [
         ReproduceTask(d, False, quick, str(out), gas_model, **extra) for d in diameters or PAPER_D
@@ -192,8 +205,8 @@ def reproduce(
     from particlebed.study import check_cube_fits
 
     for bed in beds:  # every bed's cube(s) must fit: estimated before the first pour
-        study, dem = task_configs(bed)
-        if "dem" in study.structures:
+        study, dem = task_configs(bed)  # refuses model network with several cubes
+        if "dem" in study.fem_structures:
             check_cube_fits(study, dem)
     tasks = [t for bed in beds for t in structure_tasks(bed)]
     if workers is None:
@@ -210,7 +223,15 @@ def reproduce(
         structures.setdefault(d, {}).update(task_structures)
         timings.update(task_timings)
         reused += more[0] if more else []
-    rows.sort(key=lambda r: (r["structure"], r["diameter_m"], r["temperature_K"], r["pressure_Pa"]))
+    rows.sort(
+        key=lambda r: (
+            r["structure"],
+            r["diameter_m"],
+            r.get("model", "fem"),
+            r["temperature_K"],
+            r["pressure_Pa"],
+        )
+    )
     timings["total"] = time.perf_counter() - t0
     notes = [
         "quick: 1000-particle 8 x 8 x 12 D beds, 3 D cubes, one SC cell, quick meshes"
@@ -229,11 +250,24 @@ def reproduce(
             "solved; k_*_std_W_mK columns and Fig. 4 / Fig. 6 error bars: their sample standard "
             "deviation (the SC rows are one exact cell)"
         )
+    if model != "fem":
+        notes.append(model_note(model))
     if polydisperse:
         notes.append(
             "dem_poly: normal size distributions of paper S4 (23 +- 2.7, 67 +- 4.1, 330 +- 22.8 um)"
         )
     return ReproduceResult(rows, structures, timings, notes, sorted(reused))
+
+
+def model_note(model: str) -> str:
+    """Report note on the models of the DEM rows (``model`` network or both)."""
+    which = "the FEM cube(s) and" if model == "both" else "only"
+    return (
+        f"model {model}: DEM rows by {which} the thermal network of the whole poured bed "
+        "(model column network: particlebed.network, heat along z, k of the bulk 2 D from every "
+        "side, the same gas model and k_r; docs/network.md); --cubes applies to the FEM only; "
+        "the SC rows are FEM"
+    )
 
 
 def structure_tasks(bed: ReproduceTask) -> list[ReproduceTask]:

@@ -9,6 +9,13 @@ With ``StudyConfig.cubes`` = N > 1 the DEM bed has N non-overlapping cubes
 case files (``..._s<seed>_c<k>_...`` for cube k > 0); the rows are their mean, with sample
 standard deviations (:func:`cube_statistics`).
 
+With ``StudyConfig.model`` ``network`` or ``both`` the DEM bed also has (``network``: only)
+rows of its thermal network (:mod:`particlebed.network`: the whole poured bed, heat along z,
+the bulk's k, :data:`NETWORK_OPTIONS`), marked ``model = network`` in the rows (FEM rows:
+``fem``), stored as ``cases/network_dem_<D>um_s<seed>_<T>K_<P>Pa.json`` and keyed like the FEM
+cases (:func:`network_case_key`). ``cubes`` does not apply to them: the network takes the
+whole bed. Lattices are always FEM.
+
 A rerun into the same folder reuses a stored pour, mesh or case only if it was made from the
 same inputs: each is stored with the key of everything that determines it
 (:mod:`particlebed.provenance`): the pour with every ``[dem]`` field and the material; the mesh
@@ -36,6 +43,7 @@ TORR = 101325.0 / 760.0
 VACUUM_PA = 0.01 * TORR
 COLUMNS = (
     "structure",
+    "model",
     "diameter_m",
     "temperature_K",
     "pressure_Pa",
@@ -80,6 +88,10 @@ class StudyConfig:
     # the sample standard deviation in *_std columns, n_cubes); 1: the central cube. Lattices
     # always have one cell: it is exact.
     cubes: int = param(1, "", 1, 64, parse=integer)
+    # which model gives the DEM bed's rows (MODELS): fem (default: the FEM cube(s)), network
+    # (the thermal network of the whole poured bed, particlebed.network) or both; lattices are
+    # always FEM (their one cell is exact)
+    model: str = param("fem", parse=text)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -99,6 +111,37 @@ class StudyConfig:
 
         if self.contacts not in CONTACT_MODELS:
             raise ParameterError("contacts", self.contacts, " or ".join(CONTACT_MODELS))
+        check_model(self.model, self.cubes)
+
+    @property
+    def fem_structures(self) -> tuple[str, ...]:
+        """The structures the FEM solves: all but the DEM bed with model network."""
+        return tuple(s for s in self.structures if not (s == "dem" and self.model == "network"))
+
+    @property
+    def network_bed(self) -> bool:
+        """True if the DEM bed gets network rows (model network or both)."""
+        return "dem" in self.structures and self.model in ("network", "both")
+
+
+#: Models of the DEM bed's rows (StudyConfig.model, ``--model``): the FEM cube(s), the thermal
+#: network of the whole bed (:mod:`particlebed.network`), or both side by side.
+MODELS = ("fem", "network", "both")
+
+
+def check_model(model: str, cubes: int = 1) -> str:
+    """``model`` if it is one of :data:`MODELS` (and not ``network`` with several ``cubes``:
+    the network takes the whole bed, the cubes are the FEM's), else :class:`ParameterError`."""
+    if model not in MODELS:
+        raise ParameterError("model", model, ", ".join(MODELS))
+    if model == "network" and cubes > 1:
+        raise ParameterError(
+            "cubes",
+            cubes,
+            "1 with model network (the network takes the whole bed; cubes are the FEM's: "
+            "model both solves them beside it)",
+        )
+    return model
 
 
 def load_study(path: str | Path | None, overrides: dict | None = None):
@@ -125,7 +168,7 @@ def load_study(path: str | Path | None, overrides: dict | None = None):
                 f"the [bed] diameter_m ({study.diameter_m:g} m) or no [dem] diameter_m",
             )
     dem = build_section(PackingConfig, {**dem_section, "diameter_m": study.diameter_m}, None, "dem")
-    if "dem" in study.structures:
+    if "dem" in study.fem_structures:  # the network takes the whole bed: no cube to fit
         check_cube_fits(study, dem)
     return study, dem
 
@@ -197,7 +240,9 @@ class StudyResult:
 #: many cubes a bed has: each cube's cases are stored under their own names (the cube's index)
 #: and keyed by its mesh, whose key holds the cube's geometry (where it lies, its spheres), so
 #: a rerun with more cubes reuses the cubes solved already, the rows always come from exactly
-#: the run's cubes, and a cube that moved is solved again. Every other field, and any field
+#: the run's cubes, and a cube that moved is solved again. ``model`` only says which models
+#: make the DEM bed's rows: an FEM case is the same whatever else is solved beside it (so a
+#: default run keeps the keys it had before the option). Every other field, and any field
 #: added later, is part of every case's key.
 NOT_IN_CASE_KEY = (
     "temperatures_K",
@@ -209,14 +254,34 @@ NOT_IN_CASE_KEY = (
     "sc_cells",
     "resolution",
     "cubes",
+    "model",
 )
+
+#: StudyConfig fields that cannot change a stored network case (the whole bed's network,
+#: :func:`network_case_key`): those of the FEM cases, and what reaches only the FEM (how its
+#: contacts are meshed, its 0.01 Torr route to k_s: the network's k_s is always its
+#: solid-only solve). Every other field is in the key: the bed's diameter, solid, gas and gas
+#: model, and any field added later.
+NOT_IN_NETWORK_KEY = (*NOT_IN_CASE_KEY, "contacts", "vacuum")
+#: The network's options in a study (``network_conductivity``'s keywords; every network case's
+#: key holds them): heat along z between isothermal slabs of spheres, the bulk region 2 D from
+#: every side (the rows' value), pairs to 0.5 D of gap, the film to the radical Voronoi face.
+NETWORK_OPTIONS = {
+    "directions": "z",
+    "boundary": "slabs",
+    "cutoff": "face",
+    "max_gap_D": 0.5,
+    "plate_D": 0.5,
+    "bulk_D": 2.0,
+    "solver": "auto",
+}
 
 
 #: StudyConfig fields that cannot change a mesh: the grid, the structure list, what only the
-#: rows use and the number of cubes (each cube's geometry is in its mesh key). Every other
-#: field is in the mesh key too (a new option that changes how a cube is meshed, not only its
-#: geometry, is then covered at once; a mesh file lives only while its
-#: cube's conditions are solved, so this costs a mesh only after a config change mid-run).
+#: rows use, the number of cubes (each cube's geometry is in its mesh key) and the model.
+#: Every other field is in the mesh key too (a new option that changes how a cube is meshed,
+#: not only its geometry, is then covered at once; a mesh file lives only while its cube's
+#: conditions are solved, so this costs a mesh only after a config change mid-run).
 NOT_IN_MESH_KEY = (
     "temperatures_K",
     "pressures_Pa",
@@ -224,6 +289,7 @@ NOT_IN_MESH_KEY = (
     "emissivity",
     "vacuum_row",
     "cubes",
+    "model",
 )
 
 
@@ -259,6 +325,36 @@ def case_key(study, material, structure, mesh, cube, T, P) -> tuple[str, dict]:
             "pressure_Pa": P,
         },
     )
+
+
+def network_case_key(study, material, packing, pour, T, P) -> tuple[str, dict]:
+    """(key, inputs) of the network case of the DEM bed ``packing`` (a
+    :class:`~particlebed.structure.packing.Packing`: its arrays by their bytes) at (T, P):
+    the packing, ``pour`` (the pour's key, for messages), the material, the gas, the
+    network's options (:data:`NETWORK_OPTIONS`) and ``study``'s fields but
+    :data:`NOT_IN_NETWORK_KEY` (stage ``network`` of :data:`particlebed.provenance.NUMERICS`)."""
+    from particlebed.physics.gas import gas_species
+    from particlebed.provenance import config_inputs, material_inputs, stage_key
+
+    return stage_key(
+        "network",
+        {
+            "structure": "dem",
+            "packing": packing,
+            "pour": pour,
+            "options": NETWORK_OPTIONS,
+            "material": material_inputs(material),
+            "gas": gas_species(study.gas),
+            "study": config_inputs(study, NOT_IN_NETWORK_KEY),
+            "temperature_K": T,
+            "pressure_Pa": P,
+        },
+    )
+
+
+def _network_case_name(d: float, T: float, P: float, seed: int) -> str:
+    """The case file of the DEM bed's network at (T, P) (beside the FEM's ``dem_...``)."""
+    return "network_" + _case_name("dem", d, T, P, seed)
 
 
 def _case_name(structure: str, d: float, T: float, P: float, seed: int, cube: int = 0) -> str:
@@ -329,10 +425,13 @@ def _run_study(study, dem_config, out_dir, progress, packing_progress) -> StudyR
 
     # the stored cases of every structure are read first: a corrupted one stops the run before
     # any pour or mesh, naming the file
-    for structure in study.structures:
+    for structure in study.fem_structures:
         for k in range(n_cubes(structure)):
             for T, P in conds:
                 _case_done(cases / _case_name(structure, d, T, P, _seed(structure, dem_config), k))
+    if study.network_bed:
+        for T, P in conds:
+            _case_done(cases / _network_case_name(d, T, P, dem_config.seed))
     reused: list[str] = []
 
     def note(line: str) -> None:  # what was reused or made again: stderr and the report
@@ -426,7 +525,9 @@ def _run_study(study, dem_config, out_dir, progress, packing_progress) -> StudyR
         packing = read_csv(pack_dir / "packing.csv")
         summ = read_json(pack_dir / "summary.json", "resume file")
         timings["dem"] = timings.get("dem", 0.0) + time.perf_counter() - t0
-        if study.cubes > 1:
+        if "dem" not in study.fem_structures:  # the network alone: no cube
+            centres = []
+        elif study.cubes > 1:
             centres = cube_centres(packing, study.edge_D, study.cubes, CUBE_WALL_MARGIN_D)
             say(f"dem: cutting {study.cubes} cubes of {study.edge_D:g} D from the bed")
         else:
@@ -466,17 +567,112 @@ def _run_study(study, dem_config, out_dir, progress, packing_progress) -> StudyR
             # "dem" for one cube (the messages of a one-cube run), "dem cube 2/3" for several
             label = structure if len(geoms) == 1 else f"{structure} cube {k + 1}/{len(geoms)}"
             solved = solve(structure, label, k, geom, cube, seed)
-            for (T, P), c in solved.items():
-                cube_rows.append(_row(study, mat, eps(T), structure, density, cn, seed, T, P, c))
-            if study.vacuum_row:
-                for T in study.temperatures_K:
-                    c = solved[(T, study.pressures_Pa[0])]
-                    vac = {**c, "k_sg_W_mK": c["k_s_W_mK"], "k_g_W_mK": 0.0}
-                    cube_rows.append(
-                        _row(study, mat, eps(T), structure, density, cn, seed, T, VACUUM_PA, vac)
-                    )
+            cube_rows += _case_rows(study, mat, eps, structure, density, cn, seed, solved)
         rows += cube_statistics(cube_rows)
+        if structure == "dem" and study.network_bed:
+            t0 = time.perf_counter()
+            net = _network_cases(
+                study, mat, packing, summ.get("key"), seed, cases, conds, note, say
+            )
+            timings["network_dem"] = timings.get("network_dem", 0.0) + time.perf_counter() - t0
+            # the whole bed's rows, no cube: the same columns (a std of NaN), n_cubes 0
+            net_rows = _case_rows(study, mat, eps, structure, density, cn, seed, net, "network")
+            rows += [{**r, "n_cubes": 0} for r in cube_statistics(net_rows)]
     return StudyResult(rows, structures, timings, reused)
+
+
+def _case_rows(study, mat, eps, structure, density, cn, seed, solved, model="fem") -> list[dict]:
+    """The rows of one cube's (or the network's) cases ``solved`` ((T, P) -> case), with the
+    vacuum rows (k_eff = k_s + k_r at :data:`VACUUM_PA`) when ``study.vacuum_row``; ``eps``:
+    the emissivity as a function of T."""
+    out = [
+        _row(study, mat, eps(T), structure, density, cn, seed, T, P, c, model)
+        for (T, P), c in solved.items()
+    ]
+    if study.vacuum_row:
+        for T in study.temperatures_K:
+            c = solved[(T, study.pressures_Pa[0])]
+            vac = {**c, "k_sg_W_mK": c["k_s_W_mK"], "k_g_W_mK": 0.0}
+            out.append(
+                _row(study, mat, eps(T), structure, density, cn, seed, T, VACUUM_PA, vac, model)
+            )
+    return out
+
+
+def _network_cases(study, mat, packing, pour, seed, cases, conds, note, say) -> dict:
+    """Every condition of the DEM bed's thermal network (the whole poured bed, heat along z,
+    the bulk's k: :data:`NETWORK_OPTIONS`), from its stored case files or solved now with
+    :func:`particlebed.network.network_conductivity` (all missing conditions in one call,
+    each written as a case file); returns the case dicts by (T, P)."""
+    from particlebed.provenance import provenance
+
+    d = study.diameter_m
+    keys = {(T, P): network_case_key(study, mat, packing, pour, T, P) for T, P in conds}
+
+    def case_path(T, P):
+        return cases / _network_case_name(d, T, P, seed)
+
+    todo = _cases_to_solve("dem network", keys, case_path, note)
+    if todo:
+        from particlebed.network import network_conductivity
+
+        temps = sorted({T for T, _ in todo})
+        press = sorted({P for _, P in todo})
+        say(
+            f"dem network: the whole bed ({packing.n_particles} spheres), "
+            f"{len(todo)} conditions (T, P), heat along z"
+        )
+        t0 = time.perf_counter()
+        res = network_conductivity(
+            packing,
+            mat,
+            study.gas,
+            temps,
+            press,
+            gas_model=study.gas_model,
+            keep_fields=False,
+            **NETWORK_OPTIONS,
+        )
+        prov = provenance(seeds=seed)
+        todo_set = set(todo)
+        by_condition = zip([(T, P) for T in temps for P in press], res.cases, strict=True)
+        for (T, P), c in by_condition:
+            if (T, P) not in todo_set:
+                continue
+            values = (c.k_sg_bulk_W_mK, c.k_s_bulk_W_mK, c.k_g_bulk_W_mK)
+            if not all(np.isfinite(values)):
+                raise ParameterError(
+                    "packing",
+                    f"{packing.n_particles} spheres",
+                    f"a bed with a bulk region ({NETWORK_OPTIONS['bulk_D']:g} D from every side "
+                    "and the free surface) for the network",
+                )
+            key, inputs = keys[(T, P)]
+            write_json(
+                case_path(T, P),
+                {
+                    # the rows' values: the bulk of the whole bed (heat along z)
+                    "k_sg_W_mK": c.k_sg_bulk_W_mK,
+                    "k_s_W_mK": c.k_s_bulk_W_mK,
+                    "k_g_W_mK": c.k_g_bulk_W_mK,
+                    "flux_imbalance": c.flux_imbalance,
+                    "n_elements": res.n_pairs,  # the network's elements: its pair conductances
+                    "model": "network",
+                    "region": "bulk",
+                    "case": asdict(c),  # the whole bed's values beside the bulk's
+                    "network": {
+                        k: v for k, v in res.to_dict().items() if k not in ("cases", "timings_s")
+                    },
+                    "key": key,
+                    "inputs": inputs,
+                    "provenance": prov,
+                },
+            )
+        say(
+            f"dem network: {res.n_pairs} pairs ({res.n_contacts} contacts), "
+            f"{res.n_bulk_spheres} spheres in the bulk, {time.perf_counter() - t0:.1f} s"
+        )
+    return {(T, P): read_json(case_path(T, P), "resume file") for T, P in conds}
 
 
 def _cases_to_solve(structure, keys: dict, path_of, note) -> list[tuple[float, float]]:
@@ -588,8 +784,9 @@ def ensure_packing(
     return pack_dir
 
 
-def _row(study, mat, eps, structure, density, cn, seed, T, P, case) -> dict:
-    """One results row: the conduction case plus k_r, k_eff and the ZBS correlation."""
+def _row(study, mat, eps, structure, density, cn, seed, T, P, case, model="fem") -> dict:
+    """One results row: the conduction case (of ``model``: ``fem``, the cube; ``network``,
+    the whole bed's network) plus k_r, k_eff and the ZBS correlation."""
     from particlebed.physics.bed_models import (
         ZBS_POROSITY_RANGE,
         zbs_modified_mean_free_path,
@@ -619,6 +816,7 @@ def _row(study, mat, eps, structure, density, cn, seed, T, P, case) -> dict:
     )
     return {
         "structure": structure,
+        "model": model,
         "diameter_m": d,
         "temperature_K": T,
         "pressure_Pa": P,
@@ -634,7 +832,8 @@ def _row(study, mat, eps, structure, density, cn, seed, T, P, case) -> dict:
         "n_elements": case["n_elements"],
         "seed": seed,
         "gas_model": study.gas_model,
-        "contacts": study.contacts,
+        # the FEM's contacts (subgrid, resolved); the network's are its pair conductances
+        "contacts": study.contacts if model == "fem" else "network",
     }
 
 
@@ -678,6 +877,7 @@ def deviation(rows: list[dict], measurements: list[dict]) -> list[dict]:
                             k: r[k]
                             for k in ("structure", "diameter_m", "temperature_K", "pressure_Pa")
                         },
+                        "model": r.get("model", "fem"),
                         "k_eff_W_mK": r["k_eff_W_mK"],
                         "k_exp_W_mK": m["k_W_mK"],
                         "deviation": abs(r["k_eff_W_mK"] - m["k_W_mK"]) / m["k_W_mK"],
@@ -756,15 +956,14 @@ def row_statistics(
     single: float = 0.0,
     combine: dict | None = None,
 ) -> list[dict]:
-    """One row per (structure, D, T, P) of ``rows`` (in the order they first appear): the
+    """One row per (structure, model, D, T, P) of ``rows`` (in the order they first appear): the
     first row of the group with the mean of each of ``columns``, its sample standard deviation
     (ddof = 1) as :func:`std_column`, ``single`` for a group of one row, the group's size as
     ``count``, and ``combine``'s columns reduced by its functions (e.g. ``max``)."""
     groups: dict[tuple, list[dict]] = {}
     for r in rows:
-        groups.setdefault(
-            (r["structure"], r["diameter_m"], r["temperature_K"], r["pressure_Pa"]), []
-        ).append(r)
+        group = (r["structure"], r.get("model", "fem"), r["diameter_m"])
+        groups.setdefault((*group, r["temperature_K"], r["pressure_Pa"]), []).append(r)
     out = []
     for g in groups.values():
         m = dict(g[0])
@@ -792,15 +991,15 @@ def check_seeds_and_cubes(n_seeds: int, study: StudyConfig) -> None:
 
 
 def seed_statistics(rows: list[dict]) -> list[dict]:
-    """Mean over seeds per (structure, D, T, P) of density, coordination number and the
+    """Mean over seeds per (structure, model, D, T, P) of density, coordination number and the
     conductivities, with their sample standard deviations as ``*_std`` columns
     (``packing_density_std``, ``k_eff_std_W_mK``, ...) and ``n_seeds``."""
     return row_statistics(rows, SEED_COLUMNS, "n_seeds")
 
 
 def cube_statistics(rows: list[dict]) -> list[dict]:
-    """Mean over the cubes of a bed per (structure, D, T, P) of the conductivities, with their
-    sample standard deviations (``k_sg_std_W_mK``, ``k_s_std_W_mK``, ``k_g_std_W_mK``,
+    """Mean over the cubes of a bed per (structure, model, D, T, P) of the conductivities, with
+    their sample standard deviations (``k_sg_std_W_mK``, ``k_s_std_W_mK``, ``k_g_std_W_mK``,
     ``k_eff_std_W_mK``; NaN for one cube: ``nan`` in results.csv, null in results.json),
     ``n_cubes``, the largest flux imbalance and the cubes' total element count."""
     return row_statistics(

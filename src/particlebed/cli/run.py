@@ -7,6 +7,7 @@ from pathlib import Path
 from particlebed.cli.conductivity import CONTACT_CHOICES, CONTACTS_HELP
 from particlebed.errors import ParameterError
 from particlebed.physics.rarefaction import GAS_MODELS
+from particlebed.study import MODELS
 from particlebed.units import parse_integer
 
 #: Help text of --gas-model (run, reproduce, conductivity).
@@ -33,6 +34,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--cubes", help=CUBES_HELP + " (default 1 or [conduction] cubes)")
     p.add_argument("--gas-model", choices=GAS_MODELS, help=GAS_MODEL_HELP)
     p.add_argument("--contacts", choices=CONTACT_CHOICES, help=CONTACTS_HELP)
+    p.add_argument(
+        "--model", choices=MODELS, help=MODEL_HELP + " (default fem or [conduction] model)"
+    )
     p.add_argument("--json", action="store_true", help=JSON_HELP)
     p.set_defaults(func=run)
     r = sub.add_parser("reproduce", help="the paper's study: three sizes, DEM and SC, T x P grid")
@@ -56,10 +60,16 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--cubes", default="1", help=CUBES_HELP + " (default 1)")
     r.add_argument("--gas-model", choices=GAS_MODELS, default="knudsen", help=GAS_MODEL_HELP)
     r.add_argument("--contacts", choices=CONTACT_CHOICES, default="subgrid", help=CONTACTS_HELP)
+    r.add_argument("--model", choices=MODELS, default="fem", help=MODEL_HELP + " (default fem)")
     r.add_argument("--json", action="store_true", help=JSON_HELP)
     r.set_defaults(func=run_reproduce)
 
 
+MODEL_HELP = (
+    "what gives the DEM bed's rows: fem (its FEM cube or cubes), network (the thermal network of "
+    "the whole poured bed: heat along z, k of its bulk; seconds) or both side by side; rows say "
+    "which in their model column; lattices are always FEM, --cubes applies to the FEM only"
+)
 CUBES_HELP = (
     "non-overlapping cubes of each DEM bed, 1 to 64, each meshed and solved: results hold "
     "their mean and sample standard deviation (lattice cells are exact: one)"
@@ -126,6 +136,7 @@ def run(args: argparse.Namespace) -> int:
     from particlebed.errors import check_range
     from particlebed.io.paths import check_output_dir
     from particlebed.report import write_study_outputs
+    from particlebed.reproduce import model_note
     from particlebed.study import (
         check_seeds_and_cubes,
         load_study,
@@ -141,6 +152,8 @@ def run(args: argparse.Namespace) -> int:
         overrides["contacts"] = args.contacts
     if args.cubes is not None:
         overrides["cubes"] = args.cubes
+    if args.model:
+        overrides["model"] = args.model
     study, dem = load_study(args.config, overrides)
     check_seeds_and_cubes(n_seeds, study)
     measurements = _measurements(args.measurements)
@@ -156,6 +169,7 @@ def run(args: argparse.Namespace) -> int:
             f"k_s from vacuum = {study.vacuum}",
             f"gas model {study.gas_model}",
             f"contacts {study.contacts}",
+            *([model_note(study.model)] if study.network_bed else []),
             *_cubes_notes(study.cubes, study.edge_D),
             *_reuse_notes(res.reused),
         ]
@@ -189,6 +203,9 @@ def run_reproduce(args: argparse.Namespace) -> int:
     if args.workers != "auto":
         workers = int(check_range("workers", parse_integer(args.workers, "workers"), 1, 64))
     cubes = int(check_range("cubes", parse_integer(args.cubes, "cubes"), 1, 64))
+    from particlebed.study import check_model
+
+    check_model(args.model, cubes)
     check_output_dir(args.out, "out")
     measurements = _measurements(args.measurements)
     from particlebed.io.lock import folder_lock
@@ -203,6 +220,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
             gas_model=args.gas_model,
             study_overrides={"contacts": "resolved"} if args.contacts == "resolved" else None,
             cubes=cubes,
+            model=args.model,
         )
         for line in res.reused:  # the tasks run silently (side by side)
             print(line, file=sys.stderr)
