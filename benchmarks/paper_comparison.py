@@ -32,10 +32,11 @@ def load(folder: Path) -> list[dict]:
     return out
 
 
-def pick(rows, structure, d_um, T_C, P_torr):
+def pick(rows, structure, d_um, T_C, P_torr, model="fem"):
     for r in rows:
         if (
             r["structure"] == structure
+            and r.get("model", "fem") == model  # runs before the model column: fem
             and abs(r["diameter_m"] * 1e6 - d_um) < 1
             and abs(r["temperature_K"] - 273.15 - T_C) < 1
             and abs(r["pressure_Pa"] / TORR - P_torr) / P_torr < 1e-3
