@@ -14,7 +14,16 @@ interior pair of a 4-cell block, and the whole-bed solve of a 6-cell block besid
 cut-off radius r_c = f R instead of the face (sensitivity).
 
 ``cube``: the FEM cube of a packing (``conduction.cube_from_packing``: the same spheres, moved
-to the exact JKR necks). The network takes the spheres whose centres lie inside the cube's
+to the exact JKR necks). ``--fem`` is the JSON of ``particlebed conductivity --json``, or a bed
+folder of ``particlebed reproduce`` / ``run`` (``runs/full/D330um``): then the packing is the
+folder's ``packing_*/packing.csv``, the FEM numbers are its stored cases of the central cube
+(``cases/dem_<D>um_s<seed>_<T>K_<P>Pa.json``; the cube is cut again with the cases' edge at the
+default centre, as the study cuts it, and must hold the cases' spheres and necks) and the gas and
+gas model are the cases' own:
+
+    python benchmarks/network_vs_fem.py cube --fem runs/full/D330um
+
+The network takes the spheres whose centres lie inside the cube's
 cross-section E x E and that reach into it; the spheres cut by the bottom face are held at T0,
 those cut by the top face at T0 + 1 K (a cut sphere is nearly isothermal: k_s / k_g ~ 50),
 k = Q E / E^2. The FEM keeps the parts of the spheres outside the cross-section that reach in,
@@ -25,6 +34,8 @@ printed beside it.
 
 import argparse
 import json
+import re
+from pathlib import Path
 
 import numpy as np
 
@@ -89,6 +100,47 @@ def sc(args) -> None:
         print(f"  {t:.0f} C {p_torr:.0f} Torr: {c.k_sg_W_mK:.4f} / {c.k_sg_bulk_W_mK:.4f}")
 
 
+#: A stored case of a bed folder's central DEM cube (cube 0: no ``_c<k>`` in the name).
+_CUBE0_CASE = re.compile(r"dem_[0-9.]+um_s\d+_[0-9.]+K_[0-9.e+]+Pa\.json")
+
+
+def _bed_folder(folder: Path) -> tuple[Path, dict, dict]:
+    """(packing file, FEM cases by (T, P), their common inputs) of a study's bed folder."""
+    cases, inputs = {}, {}
+    for path in sorted(folder.glob("cases/dem_*.json")):
+        if not _CUBE0_CASE.fullmatch(path.name):
+            continue
+        c = json.loads(path.read_text())
+        inp = c["inputs"]
+        common = {k: inp[k] for k in ("cube", "study", "gas")}
+        if inputs and common != inputs:
+            raise SystemExit(f"{path}: stored with other inputs than the folder's other cases")
+        inputs = common
+        cases[(round(inp["temperature_K"], 2), round(inp["pressure_Pa"], 1))] = c
+    if not cases:
+        raise SystemExit(f"{folder}: no finished cases of the DEM cube (cases/dem_*.json)")
+    seeds = {re.search(r"um_s(\d+)_", p.name).group(1) for p in folder.glob("cases/dem_*.json")}
+    packs = [p for s in seeds for p in folder.glob(f"packing_*_s{s}/packing.csv")]
+    if len(packs) != 1:
+        raise SystemExit(f"{folder}: expected one packing_*/packing.csv, found {len(packs)}")
+    return packs[0], cases, inputs
+
+
+def _pathway_shares(geom, pc, temperature) -> tuple[float, float, float]:
+    """Shares of the network's heat flux (the pairs' dipoles along z, which make up the mean
+    flux) through the neck (with its spreading), the films (near-contact and outer) and the gas
+    matrix: each pair's heat splits in the ratio of its parallel branches."""
+    q = pc.total_W_K * np.nan_to_num(temperature[geom.i] - temperature[geom.j])
+    dip = q * geom.offset_m[:, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        f_matrix = np.where(pc.total_W_K > 0, pc.matrix_W_K / pc.total_W_K, 0.0)
+        half = pc.half_space_W_K
+        f_neck = np.where(half > 0, (half - pc.gas_W_K) / half, 0.0) * (1.0 - f_matrix)
+    f_film = 1.0 - f_matrix - f_neck
+    total = dip.sum()
+    return tuple(float((dip * f).sum() / total) for f in (f_neck, f_film, f_matrix))
+
+
 def cube(args) -> None:
     from particlebed.conduction.geometry import cube_from_packing
     from particlebed.io.packing import read_packing
@@ -99,11 +151,35 @@ def cube(args) -> None:
     from particlebed.physics.gas import gas_interface
     from particlebed.physics.solid import load_material
     from particlebed.structure.packing import Packing
+    from particlebed.study import CUBE_WALL_MARGIN_D
 
-    mat = load_material("silica")
-    fem = _cases(args.fem)
-    bed = read_packing(args.packing)
-    cg = cube_from_packing(bed, mat, args.edge)
+    gas, gas_model, edge = "N2", "knudsen", args.edge
+    if Path(args.fem).is_dir():  # a study's bed folder: its packing, cases, gas and cube edge
+        packing, fem, inputs = _bed_folder(Path(args.fem))
+        gas, gas_model = inputs["study"]["gas"], inputs["study"]["gas_model"]
+        edge = inputs["cube"]["edge_D"] if args.edge is None else args.edge
+        print(
+            f"{args.fem}: {len(fem)} FEM cases of the {edge:g} D cube "
+            f"({inputs['cube']['spheres']} spheres, {inputs['cube']['necks']} necks, "
+            f"{inputs['cube']['res']} resolution, {inputs['study']['contacts']} contacts), "
+            f"{gas}, {gas_model}; packing {packing}"
+        )
+    else:
+        if args.packing is None:
+            raise SystemExit("cube: a PACKING with --fem JSON (or --fem a bed folder)")
+        packing, fem, inputs = args.packing, _cases(args.fem), None
+        edge = 3.0 if edge is None else edge
+    mat = load_material(inputs["study"]["solid"] if inputs else "silica")
+    bed = read_packing(packing)
+    cg = cube_from_packing(bed, mat, edge, wall_margin_D=CUBE_WALL_MARGIN_D)
+    if inputs and (len(cg.radii_D), len(cg.contacts)) != (
+        inputs["cube"]["spheres"],
+        inputs["cube"]["necks"],
+    ):
+        raise SystemExit(
+            f"the cube cut here ({len(cg.radii_D)} spheres, {len(cg.contacts)} necks) is not the "
+            "FEM's"
+        )
     dm = cg.diameter_m
     x = cg.surrounding_centres_D * dm
     r = cg.surrounding_radii_D * dm
@@ -116,32 +192,72 @@ def cube(args) -> None:
     low = np.flatnonzero(x[:, 2] - r < 0)
     high = np.flatnonzero(x[:, 2] + r > e)
     whole = network_conductivity(
-        bed, mat, "N2", sorted({T for T, _ in fem}), sorted({P for _, P in fem})
+        bed,
+        mat,
+        gas,
+        sorted({T for T, _ in fem}),
+        sorted({P for _, P in fem}),
+        gas_model=gas_model,
+        keep_fields=False,
     )
     bulk = {(round(c.temperature_K, 2), round(c.pressure_Pa, 1)): c for c in whole.cases}
     print(
-        f"cube {args.edge} D: {len(r)} spheres reach into it, {int(geom.contact.sum())} contacts; "
-        f"{len(low)} / {len(high)} held at the bottom / top"
+        f"cube {edge:g} D: {len(r)} spheres reach into it, {int(geom.contact.sum())} contacts; "
+        f"{len(low)} / {len(high)} held at the bottom / top; the whole bed: "
+        f"{whole.n_spheres} spheres, {whole.n_bulk_spheres} in its bulk"
     )
+
+    def dev(a, b):
+        return f"{100 * (a / b - 1):+.1f} %"
+
     print(
-        "| T0 (C) | P (Torr) | FEM k_sg | network cube | dev | FEM k_s | network k_s | "
-        "network bulk of the bed | bulk k_s |"
+        "\n| T0 (C) | P (Torr) | FEM k_sg | network cube | dev | FEM k_s | network k_s | dev "
+        "| FEM k_g | network k_g | dev | network bulk of the bed | dev |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    shares, devs = [], {"k_sg": [], "k_s": [], "k_g": [], "bulk": []}
     for (T, P), c in sorted(fem.items()):
         tm = T + 0.5
         ks = mat.conductivity(tm)
-        gi = gas_interface("N2", tm, P, mat.molar_mass_kg_mol)
-        h = pair_conductances(geom, ks, gi.state.conductivity_W_mK, gi.jump_distance_m).total_W_K
-        q = solve_plates(len(r), geom.i, geom.j, h, low, high).heat_in_W_K
+        gi = gas_interface(gas, tm, P, mat.molar_mass_kg_mol)
+        pc = pair_conductances(
+            geom, ks, gi.state.conductivity_W_mK, gi.jump_distance_m, gas_model=gas_model
+        )
+        sol = solve_plates(len(r), geom.i, geom.j, pc.total_W_K, low, high)
         hs = pair_conductances(geom, ks, 0.0, 0.0).total_W_K
         qs = solve_plates(len(r), geom.i, geom.j, hs, low, high).heat_in_W_K
-        k, k_s = q / e, qs / e
+        k, k_s = sol.heat_in_W_K / e, qs / e
+        k_g = k - k_s
+        fk, fs, fg = c["k_sg_W_mK"], c["k_s_W_mK"], c["k_g_W_mK"]
         b = bulk[(T, P)]
+        for name, a, ref in (("k_sg", k, fk), ("k_s", k_s, fs), ("k_g", k_g, fg)):
+            devs[name].append(a / ref - 1)
+        devs["bulk"].append(b.k_sg_bulk_W_mK / fk - 1)
         print(
-            f"| {T - 273.15:.0f} | {P / 133.322:.0f} | {c['k_sg_W_mK']:.4f} | {k:.4f} | "
-            f"{100 * (k / c['k_sg_W_mK'] - 1):+.1f} % | {c['k_s_W_mK']:.5f} | {k_s:.5f} | "
-            f"{b.k_sg_bulk_W_mK:.4f} | {b.k_s_bulk_W_mK:.5f} |"
+            f"| {T - 273.15:.0f} | {P / 133.322:.0f} | {fk:.4f} | {k:.4f} | {dev(k, fk)} | "
+            f"{fs:.5f} | {k_s:.5f} | {dev(k_s, fs)} | {fg:.4f} | {k_g:.4f} | {dev(k_g, fg)} | "
+            f"{b.k_sg_bulk_W_mK:.4f} | {dev(b.k_sg_bulk_W_mK, fk)} |"
+        )
+        neck, film, matrix = _pathway_shares(geom, pc, sol.temperature)
+        shares.append((T, P, fs / fk, k_s / k, neck, film, matrix))
+    print(
+        "\ndeviation from the FEM, min / mean / max: "
+        + "; ".join(
+            f"{name} {100 * min(v):+.1f} / {100 * np.mean(v):+.1f} / {100 * max(v):+.1f} %"
+            for name, v in devs.items()
+        )
+    )
+    print(
+        "\nPathways (shares of k_sg): FEM and network k_s (solid-only solve) / k_sg; the "
+        "network's heat through the necks (with their spreading), the gas films (near-contact "
+        "and outer) and the gas matrix"
+    )
+    print("\n| T0 (C) | P (Torr) | FEM k_s | network k_s | network: neck | films | matrix |")
+    print("|---|---|---|---|---|---|---|")
+    for T, P, fs, ns, neck, film, matrix in shares:
+        print(
+            f"| {T - 273.15:.0f} | {P / 133.322:.0f} | {100 * fs:.1f} % | {100 * ns:.1f} % | "
+            f"{100 * neck:.1f} % | {100 * film:.1f} % | {100 * matrix:.1f} % |"
         )
 
 
@@ -153,9 +269,15 @@ def main() -> None:
     a.add_argument("--diameter", type=float, default=330e-6)
     a.add_argument("--fractions", nargs="*", default=["0.85", "0.7", "0.5"])
     b = sub.add_parser("cube")
-    b.add_argument("packing")
-    b.add_argument("--fem", required=True)
-    b.add_argument("--edge", type=float, default=3.0)
+    b.add_argument("packing", nargs="?", help="the packing (not with --fem FOLDER)")
+    b.add_argument(
+        "--fem",
+        required=True,
+        help="JSON of particlebed conductivity --json, or a reproduce / run bed folder",
+    )
+    b.add_argument(
+        "--edge", type=float, help="cube edge, D (default 3, or the bed folder's cases' edge)"
+    )
     args = ap.parse_args()
     (sc if args.what == "sc" else cube)(args)
 
