@@ -212,10 +212,10 @@ def cube(args) -> None:
 
     print(
         "\n| T0 (C) | P (Torr) | FEM k_sg | network cube | dev | FEM k_s | network k_s | dev "
-        "| FEM k_g | network k_g | dev | network bulk of the bed | dev |"
+        "| FEM k_g | network k_g | dev | network bulk of the bed | dev | bulk k_s | dev |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-    shares, devs = [], {"k_sg": [], "k_s": [], "k_g": [], "bulk": []}
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    shares, devs = [], {"k_sg": [], "k_s": [], "k_g": [], "bulk": [], "bulk k_s": []}
     for (T, P), c in sorted(fem.items()):
         tm = T + 0.5
         ks = mat.conductivity(tm)
@@ -233,10 +233,12 @@ def cube(args) -> None:
         for name, a, ref in (("k_sg", k, fk), ("k_s", k_s, fs), ("k_g", k_g, fg)):
             devs[name].append(a / ref - 1)
         devs["bulk"].append(b.k_sg_bulk_W_mK / fk - 1)
+        devs["bulk k_s"].append(b.k_s_bulk_W_mK / fs - 1)
         print(
             f"| {T - 273.15:.0f} | {P / 133.322:.0f} | {fk:.4f} | {k:.4f} | {dev(k, fk)} | "
             f"{fs:.5f} | {k_s:.5f} | {dev(k_s, fs)} | {fg:.4f} | {k_g:.4f} | {dev(k_g, fg)} | "
-            f"{b.k_sg_bulk_W_mK:.4f} | {dev(b.k_sg_bulk_W_mK, fk)} |"
+            f"{b.k_sg_bulk_W_mK:.4f} | {dev(b.k_sg_bulk_W_mK, fk)} | {b.k_s_bulk_W_mK:.5f} | "
+            f"{dev(b.k_s_bulk_W_mK, fs)} |"
         )
         neck, film, matrix = _pathway_shares(geom, pc, sol.temperature)
         shares.append((T, P, fs / fk, k_s / k, neck, film, matrix))
