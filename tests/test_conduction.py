@@ -221,3 +221,36 @@ def test_cli_bad_input(capsys, tmp_path):
     assert main(["conductivity", str(small), "--cube", "4"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("particlebed conductivity: error: cube") and err.count("\n") == 1
+
+
+def test_a_failed_gmsh_mesh_is_tried_again_in_a_fixed_order(monkeypatch, capsys):
+    """gmsh's HXT now and then gives up on a surface mesh; the cube is meshed again with the
+    settings of MESH_RETRIES in turn, each said on stderr, and the retry's mesh is the one
+    that setting gives on its own."""
+    from dataclasses import replace
+
+    from particlebed.conduction import mesh as M
+
+    geom = lattice_cube("sc", 1.0, None, 1, gap_D=0.2)
+    res = MeshResolution(far_size_D=0.2, gas_size_D=None)
+    calls = []
+    generate = M._generate
+
+    def flaky(r):
+        calls.append(r.lc_integration_precision)
+        if len(calls) == 1:
+            raise Exception("HXT 3D mesh failed")
+        generate(r)
+
+    monkeypatch.setattr(M, "_generate", flaky)
+    retried = build_mesh(geom, res)
+    assert calls == [res.lc_integration_precision, M.MESH_RETRIES[0]["lc_integration_precision"]]
+    assert "meshing again with {'lc_integration_precision': 0.0001}" in capsys.readouterr().err
+    monkeypatch.setattr(M, "_generate", generate)
+    direct = build_mesh(geom, replace(res, **M.MESH_RETRIES[0]))
+    assert retried.n_elements == direct.n_elements
+    np.testing.assert_array_equal(retried.tets, direct.tets)
+
+    monkeypatch.setattr(M, "_generate", lambda r: (_ for _ in ()).throw(Exception("no")))
+    with pytest.raises(M.MeshError, match="could not mesh"):
+        build_mesh(geom, res)

@@ -229,7 +229,7 @@ def _build_mesh(geometry, resolution, threads, verbose) -> CubeMesh:
             vols, solid_tags = _fused_model(g)
         t_geo = time.perf_counter()
         _size_field(g, res, [t for t in vols if t not in solid_tags], caps)
-        _generate(res)
+        _generate_with_retries(res)
         t_mesh = time.perf_counter()
         pts, tets, solid, interface = _extract(vols, solid_tags)
         subgrid = _extract_caps(caps, cap_surfaces, pts, L) if caps is not None else {}
@@ -534,6 +534,45 @@ def _generate(res: MeshResolution) -> None:
     # 1e-3; 434,000 tetrahedra against 432,640)
     gmsh.option.setNumber("Mesh.LcIntegrationPrecision", res.lc_integration_precision)
     gmsh.model.mesh.generate(3)
+
+
+#: What a failed mesh is generated again with, one after the other. gmsh's HXT now and then
+#: finds two self-intersecting facets in a surface mesh and gives up ("HXT 3D mesh failed"):
+#: the 3 D quick cube of the 330 um paper bed of `reproduce` did at a curve precision of 1e-3
+#: and meshed at 1e-4 and 3e-3 (493,457 / 494,347 tetrahedra). Another curve discretisation
+#: gives another surface mesh; the order is fixed, so the same input gives the same mesh.
+MESH_RETRIES = (
+    {"lc_integration_precision": 1e-4},
+    {"lc_integration_precision": 3e-3},
+    {"algorithm_3d": 1},
+)
+
+
+def _generate_with_retries(res: MeshResolution) -> None:
+    """Generate the mesh, trying :data:`MESH_RETRIES` in turn where gmsh fails (each retry is
+    said on stderr); the last failure is raised as a :class:`MeshError`."""
+    import sys
+
+    import gmsh
+
+    try:
+        _generate(res)
+        return
+    except Exception as exc:  # gmsh raises plain Exception
+        error = str(exc)
+    for change in MESH_RETRIES:
+        gmsh.model.mesh.clear()
+        sys.stderr.write(f"mesh: gmsh failed ({error}); meshing again with {change}\n")
+        try:
+            _generate(replace(res, **change))
+            return
+        except Exception as exc:
+            error = str(exc)
+    raise MeshError(f"gmsh could not mesh the cube ({error}; also with {list(MESH_RETRIES)})")
+
+
+class MeshError(RuntimeError):
+    """gmsh could not mesh a cube, with every setting of :data:`MESH_RETRIES`."""
 
 
 def _extract(vols: list[int], solid_tags: set[int]):
