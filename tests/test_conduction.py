@@ -224,9 +224,9 @@ def test_cli_bad_input(capsys, tmp_path):
 
 
 def test_a_failed_gmsh_mesh_is_tried_again_in_a_fixed_order(monkeypatch, capsys):
-    """gmsh's HXT now and then gives up on a surface mesh; the cube is meshed again with the
-    settings of MESH_RETRIES in turn, each said on stderr, and the retry's mesh is the one
-    that setting gives on its own."""
+    """gmsh's HXT now and then gives up on a surface mesh; the cube is built and meshed again
+    with the settings of MESH_RETRIES in turn, each said on stderr, and the retry's mesh is
+    the one that setting gives on its own."""
     from dataclasses import replace
 
     from particlebed.conduction import mesh as M

@@ -206,13 +206,29 @@ def build_mesh(
 
 
 def _build_mesh(geometry, resolution, threads, verbose) -> CubeMesh:
-    import gmsh
+    import sys
 
     res = resolution or MeshResolution()
     if res.contacts not in CONTACT_MODELS:
         from particlebed.errors import ParameterError
 
         raise ParameterError("contacts", res.contacts, " or ".join(CONTACT_MODELS))
+    settings = [res] + [replace(res, **change) for change in MESH_RETRIES]
+    for n, setting in enumerate(settings):
+        try:
+            return _build_mesh_once(geometry, setting, threads, verbose)
+        except _GmshFailed as exc:
+            error = str(exc)
+            if n + 1 < len(settings):
+                sys.stderr.write(
+                    f"mesh: gmsh failed ({error}); meshing again with {MESH_RETRIES[n]}\n"
+                )
+    raise MeshError(f"gmsh could not mesh the cube ({error}; also with {list(MESH_RETRIES)})")
+
+
+def _build_mesh_once(geometry, res, threads, verbose) -> CubeMesh:
+    import gmsh
+
     g = geometry
     L = g.edge_D
     t0 = time.perf_counter()
@@ -229,7 +245,12 @@ def _build_mesh(geometry, resolution, threads, verbose) -> CubeMesh:
             vols, solid_tags = _fused_model(g)
         t_geo = time.perf_counter()
         _size_field(g, res, [t for t in vols if t not in solid_tags], caps)
-        _generate_with_retries(res)
+        try:
+            _generate(res)
+        except Exception as exc:  # gmsh raises plain Exception
+            raise _GmshFailed(str(exc)) from None
+        if len(gmsh.model.mesh.getNodes()[0]) == 0:
+            raise _GmshFailed("no nodes")
         t_mesh = time.perf_counter()
         pts, tets, solid, interface = _extract(vols, solid_tags)
         subgrid = _extract_caps(caps, cap_surfaces, pts, L) if caps is not None else {}
@@ -540,7 +561,8 @@ def _generate(res: MeshResolution) -> None:
 #: finds two self-intersecting facets in a surface mesh and gives up ("HXT 3D mesh failed"):
 #: the 3 D quick cube of the 330 um paper bed of `reproduce` did at a curve precision of 1e-3
 #: and meshed at 1e-4 and 3e-3 (493,457 / 494,347 tetrahedra). Another curve discretisation
-#: gives another surface mesh; the order is fixed, so the same input gives the same mesh.
+#: gives another surface mesh; the order is fixed, so the same input gives the same mesh. The
+#: model is built again for each (a mesh cleared after HXT's failure gave no tetrahedra).
 MESH_RETRIES = (
     {"lc_integration_precision": 1e-4},
     {"lc_integration_precision": 3e-3},
@@ -548,27 +570,8 @@ MESH_RETRIES = (
 )
 
 
-def _generate_with_retries(res: MeshResolution) -> None:
-    """Generate the mesh, trying :data:`MESH_RETRIES` in turn where gmsh fails (each retry is
-    said on stderr); the last failure is raised as a :class:`MeshError`."""
-    import sys
-
-    import gmsh
-
-    try:
-        _generate(res)
-        return
-    except Exception as exc:  # gmsh raises plain Exception
-        error = str(exc)
-    for change in MESH_RETRIES:
-        gmsh.model.mesh.clear()
-        sys.stderr.write(f"mesh: gmsh failed ({error}); meshing again with {change}\n")
-        try:
-            _generate(replace(res, **change))
-            return
-        except Exception as exc:
-            error = str(exc)
-    raise MeshError(f"gmsh could not mesh the cube ({error}; also with {list(MESH_RETRIES)})")
+class _GmshFailed(Exception):
+    """gmsh gave up on one setting (the model is built again for the next)."""
 
 
 class MeshError(RuntimeError):
