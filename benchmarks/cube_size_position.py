@@ -20,7 +20,7 @@ import numpy as np
 
 from particlebed.conduction import conductivity
 from particlebed.conduction.geometry import cube_centres
-from particlebed.errors import ParameterError
+from particlebed.errors import MeshError, ParameterError
 from particlebed.io.packing import read_csv
 from particlebed.units import parse_pressure, parse_temperature
 
@@ -61,18 +61,22 @@ def main() -> None:
         ks, ksg = [], []
         for c, centre in enumerate(centres):
             t0 = time.perf_counter()
-            r = conductivity(
-                pk,
-                temperatures_K=temps,
-                pressures_Pa=press,
-                edge_D=edge,
-                centre_m=tuple(centre),
-                resolution=args.resolution,
-            )
+            where = np.round(centre / pk.mean_diameter_m, 2).tolist()
+            try:
+                r = conductivity(
+                    pk,
+                    temperatures_K=temps,
+                    pressures_Pa=press,
+                    edge_D=edge,
+                    centre_m=tuple(centre),
+                    resolution=args.resolution,
+                )
+            except MeshError as exc:  # not averaged: said in the table
+                print(f"| {edge:g} | {c} | {where} | mesh failed: {exc} |", flush=True)
+                continue
             dt = time.perf_counter() - t0
             ks.append(r.cases[0].k_s_W_mK)
             ksg.append([case.k_sg_W_mK for case in r.cases])
-            where = np.round(centre / pk.mean_diameter_m, 2).tolist()
             row = " | ".join(f"{v:.4f}" for v in ksg[-1])
             print(
                 f"| {edge:g} | {c}{' (overlaps)' if overlap and c else ''} | {where} | "

@@ -66,3 +66,8 @@ def did_you_mean(name: object, choices: Iterable[str]) -> str:
 
     close = difflib.get_close_matches(str(name), list(choices), n=1, cutoff=0.6)
     return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+class MeshError(RuntimeError):
+    """gmsh could not mesh a conduction cube with any setting it was tried with
+    (:data:`particlebed.conduction.mesh.MESH_RETRIES`); the CLI prints it in one line, exit 1."""

@@ -21,6 +21,7 @@ import numpy as np
 
 from particlebed.conduction.geometry import CubeGeometry, _pairs
 from particlebed.conduction.subgrid import CAP_RADIUS_R, ContactPair
+from particlebed.errors import MeshError
 
 
 @dataclass(frozen=True)
@@ -219,6 +220,9 @@ def _build_mesh(geometry, resolution, threads, verbose) -> CubeMesh:
             return _build_mesh_once(geometry, setting, threads, verbose)
         except _GmshFailed as exc:
             error = str(exc)
+            import gmsh
+
+            gmsh.finalize()  # after a failure gmsh meshes nothing until it is started again
             if n + 1 < len(settings):
                 sys.stderr.write(
                     f"mesh: gmsh failed ({error}); meshing again with {MESH_RETRIES[n]}\n"
@@ -572,10 +576,6 @@ MESH_RETRIES = (
 
 class _GmshFailed(Exception):
     """gmsh gave up on one setting (the model is built again for the next)."""
-
-
-class MeshError(RuntimeError):
-    """gmsh could not mesh a cube, with every setting of :data:`MESH_RETRIES`."""
 
 
 def _extract(vols: list[int], solid_tags: set[int]):
