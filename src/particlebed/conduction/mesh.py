@@ -681,13 +681,8 @@ def _size_field(
         # embed nothing: points are only used by the Distance field
         f = gmsh.model.mesh.field.add("Distance")
         gmsh.model.mesh.field.setNumbers(f, "PointsList", tags)
-        t = gmsh.model.mesh.field.add("Threshold")
-        gmsh.model.mesh.field.setNumber(t, "InField", f)
-        gmsh.model.mesh.field.setNumber(t, "SizeMin", max(size, res.min_size_D))
-        gmsh.model.mesh.field.setNumber(t, "SizeMax", far)
-        gmsh.model.mesh.field.setNumber(t, "DistMin", dist_min)
-        gmsh.model.mesh.field.setNumber(t, "DistMax", dist_min + (far - size) / res.grading)
-        fields.append(t)
+        dist_max = dist_min + (far - size) / res.grading
+        fields.append(_threshold(f, max(size, res.min_size_D), far, dist_min, dist_max))
 
     def film(points: np.ndarray, h0: float, rstar: float) -> None:
         """Size gap_factor (h0 + d^2 / (2 R*)) at a distance d from ``points``: the width of
@@ -724,14 +719,8 @@ def _size_field(
             f = gmsh.model.mesh.field.add("Distance")
             gmsh.model.mesh.field.setNumbers(f, "CurvesList", curves)
             gmsh.model.mesh.field.setNumber(f, "Sampling", 40)
-            t = gmsh.model.mesh.field.add("Threshold")
             size = max(res.rim_factor * a, res.min_size_D)
-            gmsh.model.mesh.field.setNumber(t, "InField", f)
-            gmsh.model.mesh.field.setNumber(t, "SizeMin", size)
-            gmsh.model.mesh.field.setNumber(t, "SizeMax", far)
-            gmsh.model.mesh.field.setNumber(t, "DistMin", 0.0)
-            gmsh.model.mesh.field.setNumber(t, "DistMax", (far - size) / res.grading)
-            fields.append(t)
+            fields.append(_threshold(f, size, far, 0.0, (far - size) / res.grading))
     if len(cp):
         # group necks of similar radius (within 20 %) into one threshold field each
         order = np.argsort(radii)
@@ -790,6 +779,22 @@ def _size_field(
     occ.synchronize()
 
 
+def _threshold(
+    in_field: int, size_min: float, size_max: float, dist_min: float, dist_max: float
+) -> int:
+    """A gmsh Threshold field: ``size_min`` up to ``dist_min`` from ``in_field`` (a distance
+    field), growing linearly to ``size_max`` at ``dist_max``; returns its tag."""
+    import gmsh
+
+    t = gmsh.model.mesh.field.add("Threshold")
+    gmsh.model.mesh.field.setNumber(t, "InField", in_field)
+    gmsh.model.mesh.field.setNumber(t, "SizeMin", size_min)
+    gmsh.model.mesh.field.setNumber(t, "SizeMax", size_max)
+    gmsh.model.mesh.field.setNumber(t, "DistMin", dist_min)
+    gmsh.model.mesh.field.setNumber(t, "DistMax", dist_max)
+    return t
+
+
 def _cap_fields(caps: dict, res: MeshResolution, gas_volumes: list[int] | None) -> list[int]:
     """Size fields of the subgrid caps, one pair per contact class: ``cap_rim_factor`` x b on
     the cap rims, graded; and around them ``cap_film_factor`` x the width of the gas film that
@@ -819,13 +824,8 @@ def _cap_fields(caps: dict, res: MeshResolution, gas_volumes: list[int] | None) 
         dist = gmsh.model.mesh.field.add("Distance")
         gmsh.model.mesh.field.setNumbers(dist, "CurvesList", sorted(set(curves)))
         gmsh.model.mesh.field.setNumber(dist, "Sampling", 60)
-        rim = gmsh.model.mesh.field.add("Threshold")
         size = max(res.cap_rim_factor * b, res.min_size_D)
-        gmsh.model.mesh.field.setNumber(rim, "InField", dist)
-        gmsh.model.mesh.field.setNumber(rim, "SizeMin", size)
-        gmsh.model.mesh.field.setNumber(rim, "SizeMax", far)
-        gmsh.model.mesh.field.setNumber(rim, "DistMin", 0.0)
-        gmsh.model.mesh.field.setNumber(rim, "DistMax", (far - size) / res.grading)
+        rim = _threshold(dist, size, far, 0.0, (far - size) / res.grading)
         film = gmsh.model.mesh.field.add("MathEval")
         gmsh.model.mesh.field.setString(
             film,
@@ -841,14 +841,8 @@ def _cap_fields(caps: dict, res: MeshResolution, gas_volumes: list[int] | None) 
             film = only
         fields += [rim, film]
         if res.cap_size_factor < 1.0:  # every point of a cap is within b of its rim
-            cap = gmsh.model.mesh.field.add("Threshold")
             size = max(res.cap_size_factor * b, res.min_size_D)
-            gmsh.model.mesh.field.setNumber(cap, "InField", dist)
-            gmsh.model.mesh.field.setNumber(cap, "SizeMin", size)
-            gmsh.model.mesh.field.setNumber(cap, "SizeMax", far)
-            gmsh.model.mesh.field.setNumber(cap, "DistMin", b)
-            gmsh.model.mesh.field.setNumber(cap, "DistMax", b + (far - size) / res.grading)
-            fields.append(cap)
+            fields.append(_threshold(dist, size, far, b, b + (far - size) / res.grading))
     return fields
 
 
