@@ -34,7 +34,9 @@ NUMERICS = {
     "packing": 2,
     # 2: gmsh on one thread (deterministic); the key hashes the cube geometry itself
     # 3: curve sizes integrated to 1e-3 (gmsh's Mesh.LcIntegrationPrecision), cap fields
-    "mesh": 3,
+    # 4: the element size is one compiled function with exact distances to the rims
+    # (conduction/sizing.py), not gmsh fields that sample the rim curves
+    "mesh": 4,
     "case": 1,
     # the DEM bed's thermal network in a study (particlebed.network; study.network_case_key):
     # raise it with any change of the network's physics or solver that alters its numbers

@@ -2,8 +2,9 @@
 
 Spheres are fused first and the union is intersected with the cube, then the cube is
 fragmented with it: one gas volume, the solid volumes and conformal solid-gas interfaces
-(solver-notes.md). A size field refines at the necks (element size ``neck_factor`` x a) and in
-narrow gaps, growing to ``far_size_D`` away from them.
+(solver-notes.md). The element size (:mod:`particlebed.conduction.sizing`, one compiled
+function that gmsh calls) refines at the necks or caps, in the films around them and in narrow
+gaps, growing to ``far_size_D`` away from them.
 
 Meshing is deterministic: gmsh runs on one thread (:data:`MESH_THREADS`), so the same geometry
 and resolution give the same mesh, node for node, and the same k to the last bit (with two
@@ -19,7 +20,9 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from particlebed.conduction import sizing
 from particlebed.conduction.geometry import CubeGeometry, _pairs
+from particlebed.conduction.sizing import SizeField
 from particlebed.conduction.subgrid import CAP_RADIUS_R, ContactPair
 from particlebed.errors import MeshError
 
@@ -248,11 +251,14 @@ def _build_mesh_once(geometry, res, threads, verbose) -> CubeMesh:
             caps = None
             vols, solid_tags = _fused_model(g)
         t_geo = time.perf_counter()
-        _size_field(g, res, [t for t in vols if t not in solid_tags], caps)
+        sizes = _size_field(g, res, caps)
+        sizing.install(sizes)
         try:
             _generate(res)
         except Exception as exc:  # gmsh raises plain Exception
             raise _GmshFailed(str(exc)) from None
+        finally:
+            sizing.uninstall()
         if len(gmsh.model.mesh.getNodes()[0]) == 0:
             raise _GmshFailed("no nodes")
         t_mesh = time.perf_counter()
@@ -655,80 +661,35 @@ def _build_layered_mesh(edge_D, solid_height_D, size_D, diameter_m) -> CubeMesh:
     return _finish(pts, tets, solid, interface, edge_D, diameter_m, {})
 
 
-def _size_field(
-    g: CubeGeometry,
-    res: MeshResolution,
-    gas_volumes: list[int] | None = None,
-    caps: dict | None = None,
-) -> None:
-    import gmsh
+def _size_field(g: CubeGeometry, res: MeshResolution, caps: dict | None = None) -> np.ndarray:
+    """The element sizes of the cube (:mod:`particlebed.conduction.sizing`): at the necks, their
+    rims and the films around them (resolved contacts), at the caps' rims and in the films around
+    them (subgrid contacts), in narrow gaps, ``gas_size_D`` in the gas, ``far_size_D`` elsewhere.
+    Returns the buffer for :func:`particlebed.conduction.sizing.install`."""
+    L, far, grading = g.edge_D, res.far_size_D, res.grading
+    gas_size = res.gas_size_D if res.gas_size_D is not None and res.gas_size_D < far else None
+    sf = SizeField(far, res.min_size_D, (g.centres_D, g.radii_D), gas_size)
 
-    occ = gmsh.model.occ
-    fields = []
-    far = res.far_size_D
-    L = g.edge_D
+    def near(points: np.ndarray) -> np.ndarray:
+        points = np.asarray(points, float).reshape(-1, 3)
+        return np.all((points > -0.5) & (points < L + 0.5), axis=1)
 
-    def threshold(points: np.ndarray, size: float, dist_min: float) -> None:
-        if len(points) == 0:
-            return
-        tags = []
-        for p in points:
-            if np.all(p > -0.5) and np.all(p < L + 0.5):
-                tags.append(occ.addPoint(*p))
-        if not tags:
-            return
-        occ.synchronize()
-        # embed nothing: points are only used by the Distance field
-        f = gmsh.model.mesh.field.add("Distance")
-        gmsh.model.mesh.field.setNumbers(f, "PointsList", tags)
-        dist_max = dist_min + (far - size) / res.grading
-        fields.append(_threshold(f, max(size, res.min_size_D), far, dist_min, dist_max))
-
-    def film(points: np.ndarray, h0: float, rstar: float) -> None:
-        """Size gap_factor (h0 + d^2 / (2 R*)) at a distance d from ``points``: the width of
-        the gas film between two spheres (R* = R1 R2 / (R1 + R2), D) a gap h0 apart."""
-        tags = [occ.addPoint(*p) for p in points if np.all(p > -0.5) and np.all(p < L + 0.5)]
-        if not tags:
-            return
-        occ.synchronize()
-        f = gmsh.model.mesh.field.add("Distance")
-        gmsh.model.mesh.field.setNumbers(f, "PointsList", tags)
-        e = gmsh.model.mesh.field.add("MathEval")
-        c = res.gap_factor
-        gmsh.model.mesh.field.setString(
-            e, "F", f"{c:.6g} * ({max(h0, res.min_size_D):.6g} + F{f}^2 / {2 * rstar:.6g})"
-        )
-        if res.film_gas_only and gas_volumes:
-            r = gmsh.model.mesh.field.add("Restrict")
-            gmsh.model.mesh.field.setNumber(r, "InField", e)
-            gmsh.model.mesh.field.setNumbers(r, "VolumesList", gas_volumes)
-            gmsh.model.mesh.field.setNumber(r, "IncludeBoundary", 1)
-            e = r
-        fields.append(e)
-
-    # necks: points on the neck circle's centre; within 1.2 a the size is neck_factor * a
-    cp, radii = g.necks_for_meshing()
-    if caps is not None:  # subgrid contacts: no neck is meshed; the caps get their own fields
-        fields += _cap_fields(caps, res, gas_volumes if res.film_gas_only else None)
+    if caps is not None:  # subgrid contacts: no neck is meshed; the caps get their own sizes
+        _cap_sizes(sf, caps, res)
         cp, radii = np.zeros((0, 3)), np.zeros(0)
-    rims = _rim_curves(cp, radii) if res.rim_factor > 0 and len(cp) else {}
-    if rims:
-        # grade towards the neck rim, where the heat flux is singular (a re-entrant edge)
-        for key, curves in rims.items():
-            a = key
-            f = gmsh.model.mesh.field.add("Distance")
-            gmsh.model.mesh.field.setNumbers(f, "CurvesList", curves)
-            gmsh.model.mesh.field.setNumber(f, "Sampling", 40)
-            size = max(res.rim_factor * a, res.min_size_D)
-            fields.append(_threshold(f, size, far, 0.0, (far - size) / res.grading))
+    else:
+        cp, radii = g.necks_for_meshing()
+        keep = near(cp)
+        cp, radii = cp[keep], np.asarray(radii, float)[keep]
     if len(cp):
-        # group necks of similar radius (within 20 %) into one threshold field each
-        order = np.argsort(radii)
-        groups = np.cumsum(np.r_[0, np.diff(np.log(radii[order])) > np.log(1.2)])
-        for k in np.unique(groups):
-            sel = order[groups == k]
-            a = radii[sel].min()
-            threshold(cp[sel], res.neck_factor * a, res.neck_zone * radii[sel].max())
+        # necks: neck_factor x a within neck_zone x a of the neck's centre; towards the neck
+        # rim, where the heat flux is singular (a re-entrant edge), rim_factor x a
+        sf.threshold(cp, res.neck_factor * radii, res.neck_zone * radii, grading)
+        if res.rim_factor > 0:
+            sf.threshold(cp, res.rim_factor * radii, 0.0, grading, _neck_axes(g, cp), radii)
+        if res.film:  # the film around each contact, h(d) ~ d^2 / (2 R*), down to the neck
+            h0 = max(res.neck_factor * float(radii.min()) / res.gap_factor, res.min_size_D)
+            sf.film(cp, res.gap_factor, h0, 0.0, 0.0, 0.25, gas_only=res.film_gas_only)
     # narrow gaps between non-touching spheres: refine around the closest points
     pairs, gap = _pairs(g.centres_D, g.radii_D, res.gap_refine_D)
     contact_set = {(int(i), int(j)) for i, j in g.contacts}
@@ -747,123 +708,54 @@ def _size_field(
         u /= np.linalg.norm(u, axis=1)[:, None]
         mid = g.centres_D[pi] + u * (g.radii_D[pi] + sizes / 2)[:, None]
         rstar = float(np.max(g.radii_D[pi] * g.radii_D[pj] / (g.radii_D[pi] + g.radii_D[pj])))
-        if res.film:
-            # the film between the spheres is h(d) ~ h0 + d^2 / (2 R*) thick at a distance d
-            # from the gap's middle: keep ``gap_factor`` x h(d) across it wherever it is thin
-            for lo, hi in ((0, 0.003), (0.003, 0.01), (0.01, 0.03), (0.03, np.inf)):
-                sel = (sizes >= lo) & (sizes < hi)
-                if sel.any():
-                    film(mid[sel], max(sizes[sel].min(), res.gap_min_size_D), rstar)
-        else:
-            # the gas film between spheres a gap g apart is thin over a radius ~ sqrt(R g);
-            # refine a ball of half that radius to the gap width (never below gap_min_size_D)
-            for lo, hi in ((0, 0.003), (0.003, 0.01), (0.01, 0.03), (0.03, np.inf)):
-                sel = (sizes >= lo) & (sizes < hi)
-                if sel.any():
-                    s = res.gap_factor * max(sizes[sel].min(), res.gap_min_size_D)
-                    threshold(mid[sel], s, 0.5 * np.sqrt(0.5 * sizes[sel].max()))
-    if res.gas_size_D is not None and res.gas_size_D < far and gas_volumes:
-        c = gmsh.model.mesh.field.add("Constant")
-        gmsh.model.mesh.field.setNumber(c, "VIn", res.gas_size_D)
-        gmsh.model.mesh.field.setNumber(c, "VOut", far)
-        gmsh.model.mesh.field.setNumbers(c, "VolumesList", gas_volumes)
-        gmsh.model.mesh.field.setNumber(c, "IncludeBoundary", 1)
-        fields.append(c)
-    if res.film and len(cp):
-        # the film around each contact, h(d) ~ d^2 / (2 R*), down to the neck's own size
-        film(cp, res.neck_factor * float(radii.min()) / res.gap_factor, 0.25)
-    if fields:
-        m = gmsh.model.mesh.field.add("Min")
-        gmsh.model.mesh.field.setNumbers(m, "FieldsList", fields)
-        gmsh.model.mesh.field.setAsBackgroundMesh(m)
-    occ.synchronize()
+        inside = near(mid)
+        for lo, hi in ((0, 0.003), (0.003, 0.01), (0.01, 0.03), (0.03, np.inf)):
+            sel = (sizes >= lo) & (sizes < hi) & inside
+            if not sel.any():
+                continue
+            width = max(sizes[sel].min(), res.gap_min_size_D)
+            if res.film:
+                # the film between the spheres is h(d) ~ h0 + d^2 / (2 R*) thick at a distance
+                # d from the gap's middle: keep ``gap_factor`` x h(d) across it where it is thin
+                gas_only = res.film_gas_only
+                sf.film(mid[sel], res.gap_factor, width, 0.0, 0.0, rstar, gas_only=gas_only)
+            else:
+                # the gas film between spheres a gap g apart is thin over a radius ~ sqrt(R g);
+                # refine a ball of half that radius to the gap width (never below gap_min_size_D)
+                zone = 0.5 * np.sqrt(0.5 * sizes[sel].max())
+                sf.threshold(mid[sel], res.gap_factor * width, zone, grading)
+    return sf.buffer(-0.5, L + 0.5)
 
 
-def _threshold(
-    in_field: int, size_min: float, size_max: float, dist_min: float, dist_max: float
-) -> int:
-    """A gmsh Threshold field: ``size_min`` up to ``dist_min`` from ``in_field`` (a distance
-    field), growing linearly to ``size_max`` at ``dist_max``; returns its tag."""
-    import gmsh
+def _neck_axes(g: CubeGeometry, cp: np.ndarray) -> np.ndarray:
+    """Unit axes of the necks at ``cp``: a neck's centre lies on the line between the centres of
+    its two spheres, so the direction from the nearer centre is its axis."""
+    from scipy.spatial import cKDTree
 
-    t = gmsh.model.mesh.field.add("Threshold")
-    gmsh.model.mesh.field.setNumber(t, "InField", in_field)
-    gmsh.model.mesh.field.setNumber(t, "SizeMin", size_min)
-    gmsh.model.mesh.field.setNumber(t, "SizeMax", size_max)
-    gmsh.model.mesh.field.setNumber(t, "DistMin", dist_min)
-    gmsh.model.mesh.field.setNumber(t, "DistMax", dist_max)
-    return t
+    centres, _ = g.pore_spheres()
+    _, k = cKDTree(centres).query(cp)
+    v = cp - centres[k]
+    return v / np.linalg.norm(v, axis=1)[:, None]
 
 
-def _cap_fields(caps: dict, res: MeshResolution, gas_volumes: list[int] | None) -> list[int]:
-    """Size fields of the subgrid caps, one pair per contact class: ``cap_rim_factor`` x b on
-    the cap rims, graded; and around them ``cap_film_factor`` x the width of the gas film that
-    starts at the rim, h = ((b + rho)^2 - a^2) / (2 R*) at a distance rho from it."""
-    import gmsh
-
-    fields = []
-    far = res.far_size_D
+def _cap_sizes(sf: SizeField, caps: dict, res: MeshResolution) -> None:
+    """Sizes of the subgrid caps, at a distance d from a cap's rim (the circle of radius b about
+    its centre, on either sphere): ``cap_rim_factor`` x b, graded; ``cap_film_factor`` x the width
+    of the gas film that starts at the rim, h = h0 + ((b + d)^2 - a^2) / (2 R*), with the class
+    that sizes the cap; and ``cap_size_factor`` x b on the cap (every point of it is within b of
+    the rim) and in the sphere below it."""
     for c, pair in enumerate(caps["classes"]):
-        curves = []
-        for k in np.nonzero(caps["class"] == c)[0]:
-            centre = (caps["cap_i"][k], caps["cap_j"][k])
-            for side, srfs in enumerate(caps["surfaces"][k]):
-                for srf in srfs:
-                    for _, cv in gmsh.model.getBoundary([(2, srf)], oriented=False):
-                        cv = abs(cv)
-                        lo, hi = gmsh.model.getParametrizationBounds(1, cv)
-                        par = np.linspace(lo[0], hi[0], 5)[1:-1]
-                        pts = np.asarray(gmsh.model.getValue(1, cv, par)).reshape(-1, 3)
-                        rho = np.linalg.norm(pts - centre[side], axis=1)
-                        if np.allclose(rho, pair.cap_radius_D, rtol=1e-3):
-                            curves.append(cv)
-        if not curves:
+        sel = np.nonzero(caps["class"] == c)[0]
+        if not sel.size:
             continue
         b, a, h0 = pair.cap_radius_D, pair.neck_radius_D, pair.gap_D
         rstar = pair.radius_1_D * pair.radius_2_D / (pair.radius_1_D + pair.radius_2_D)
-        dist = gmsh.model.mesh.field.add("Distance")
-        gmsh.model.mesh.field.setNumbers(dist, "CurvesList", sorted(set(curves)))
-        gmsh.model.mesh.field.setNumber(dist, "Sampling", 60)
-        size = max(res.cap_rim_factor * b, res.min_size_D)
-        rim = _threshold(dist, size, far, 0.0, (far - size) / res.grading)
-        film = gmsh.model.mesh.field.add("MathEval")
-        gmsh.model.mesh.field.setString(
-            film,
-            "F",
-            f"{res.cap_film_factor:.6g} * ({h0:.9g} + (({b:.9g} + F{dist})^2 - {a**2:.9g})"
-            f" / {2 * rstar:.9g})",
-        )
-        if gas_volumes:  # the film's size in the gas only; the spheres grade from the rim
-            only = gmsh.model.mesh.field.add("Restrict")
-            gmsh.model.mesh.field.setNumber(only, "InField", film)
-            gmsh.model.mesh.field.setNumbers(only, "VolumesList", gas_volumes)
-            gmsh.model.mesh.field.setNumber(only, "IncludeBoundary", 1)
-            film = only
-        fields += [rim, film]
-        if res.cap_size_factor < 1.0:  # every point of a cap is within b of its rim
-            size = max(res.cap_size_factor * b, res.min_size_D)
-            fields.append(_threshold(dist, size, far, b, b + (far - size) / res.grading))
-    return fields
-
-
-def _rim_curves(cp: np.ndarray, radii: np.ndarray) -> dict[float, list[int]]:
-    """Geometry curves that lie on a neck rim (circle of radius a about a contact point),
-    grouped by neck radius (rounded to 20 % classes)."""
-    import gmsh
-    from scipy.spatial import cKDTree
-
-    tree = cKDTree(cp)
-    out: dict[float, list[int]] = {}
-    for _, c in gmsh.model.getEntities(1):
-        lo, hi = gmsh.model.getParametrizationBounds(1, c)
-        par = np.linspace(lo[0], hi[0], 5)[1:-1]
-        pts = np.asarray(gmsh.model.getValue(1, c, par)).reshape(-1, 3)
-        d, k = tree.query(pts)
-        if np.all(k == k[0]) and np.allclose(d, radii[k[0]], rtol=1e-3):
-            a = float(radii[k[0]])
-            key = float(np.exp(np.round(np.log(a) / np.log(1.2)) * np.log(1.2)))
-            out.setdefault(key, []).append(c)
-    return out
+        centres = np.vstack([caps["cap_i"][sel], caps["cap_j"][sel]])
+        axes = np.vstack([caps["u"][sel], caps["u"][sel]])
+        sf.threshold(centres, res.cap_rim_factor * b, 0.0, res.grading, axes, b)
+        sf.film(centres, res.cap_film_factor, h0, a, b, rstar, axes, b, res.film_gas_only)
+        if res.cap_size_factor < 1.0:
+            sf.threshold(centres, res.cap_size_factor * b, b, res.grading, axes, b)
 
 
 def _check_orientation(points: np.ndarray, tets: np.ndarray) -> None:

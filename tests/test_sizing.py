@@ -1,0 +1,88 @@
+"""The compiled element size (conduction/sizing.py) against its formulas evaluated directly."""
+
+import numpy as np
+import pytest
+
+from particlebed.conduction.sizing import SizeField, sizes_at
+
+FAR, MIN = 0.1, 1e-4
+
+
+def _reference(points, circles, spheres, gas_size):
+    """Brute force over every feature: the sizes written out from the module's definitions."""
+    centres, radii = spheres
+    gas = np.all(
+        np.linalg.norm(points.T[:, None, :] - centres[None], axis=2) ** 2
+        >= radii[None] ** 2 * (1 - 1e-6),
+        axis=1,
+    )
+    size = np.where(gas, gas_size, FAR)
+    for c, n, rho0, kind, s0, dm, g, gas_only, film in circles:
+        v = points.T - c
+        ax = v @ n
+        rho = np.sqrt(np.maximum((v * v).sum(1) - ax**2, 0))
+        d = np.hypot(rho - rho0, ax)
+        if kind == "threshold":
+            s = s0 + g * np.maximum(d - dm, 0)
+        else:
+            h0, a, b, rstar = film
+            s = s0 * (h0 + ((b + d) ** 2 - a * a) / (2 * rstar))
+        if gas_only:
+            s = np.where(gas, s, np.inf)
+        size = np.minimum(size, s)
+    return np.clip(size, MIN, FAR)
+
+
+def test_sizes_match_the_formulas_everywhere():
+    rng = np.random.default_rng(1)
+    centres = rng.uniform(0, 2, (6, 3))
+    radii = np.full(6, 0.5)
+    sf = SizeField(FAR, MIN, (centres, radii), gas_size=0.04)
+    circles = []
+    for _ in range(40):
+        c = rng.uniform(0, 2, 3)
+        n = rng.normal(size=3)
+        n /= np.linalg.norm(n)
+        rho0 = rng.choice([0.0, 0.15])
+        gas_only = bool(rng.integers(2))
+        if rng.integers(2):
+            s0, dm, g = rng.uniform(0.005, 0.03), rng.uniform(0, 0.2), 0.3
+            sf.threshold(c[None], s0, dm, g, n[None], rho0, gas_only)
+            circles.append((c, n, rho0, "threshold", s0, dm, g, gas_only, None))
+        else:
+            film = (rng.uniform(0, 0.01), 0.003, 0.15, 0.25)
+            sf.film(c[None], 0.3, *film, n[None], rho0, gas_only)
+            circles.append((c, n, rho0, "film", 0.3, 0, 0, gas_only, film))
+    buf = sf.buffer(-0.5, 2.5)
+    pts = rng.uniform(-0.2, 2.2, (3, 20000))
+    # points on sphere surfaces count as gas (gmsh's IncludeBoundary)
+    k = rng.integers(6, size=500)
+    dirs = rng.normal(size=(500, 3))
+    dirs /= np.linalg.norm(dirs, axis=1)[:, None]
+    surf = (centres[k] + 0.5 * dirs).T
+    pts = np.hstack([pts, surf])
+    got = sizes_at(buf, pts)
+    want = _reference(pts, circles, (centres, radii), 0.04)
+    np.testing.assert_allclose(got, want, rtol=1e-12)
+    assert np.ptp(got) > 0.05  # the features act (the test is not of a constant)
+
+
+def test_circle_distance_and_clamps():
+    sf = SizeField(FAR, MIN, (np.zeros((0, 3)), np.zeros(0)))
+    sf.threshold(np.zeros((1, 3)), 0.01, 0.0, 0.5, np.array([[0, 0, 1.0]]), 0.3)
+    buf = sf.buffer(-1, 1)
+    # on the circle, 0.1 above it, at its centre (0.3 from every point of it), far away
+    pts = np.array([[0.3, 0, 0], [0, 0.3, 0.1], [0, 0, 0], [0.9, 0.9, 0.9]]).T
+    np.testing.assert_allclose(sizes_at(buf, pts), [0.01, 0.06, 0.1, FAR])
+    sf2 = SizeField(FAR, MIN, (np.zeros((0, 3)), np.zeros(0)))
+    sf2.threshold(np.zeros((1, 3)), 1e-8, 0.0, 0.5)
+    assert sizes_at(sf2.buffer(-1, 1), np.zeros((3, 1)))[0] == MIN
+
+
+@pytest.mark.parametrize("gas_only", [True, False])
+def test_gas_only_features_skip_the_spheres(gas_only):
+    sf = SizeField(FAR, MIN, (np.array([[0.0, 0, 0]]), np.array([0.5])))
+    sf.threshold(np.array([[0.4, 0, 0]]), 0.01, 0.5, 0.3, gas_only=gas_only)
+    inside, outside = sizes_at(sf.buffer(-1, 1), np.array([[0.3, 0, 0], [0.6, 0, 0]]).T)
+    assert outside == pytest.approx(0.01)
+    assert inside == pytest.approx(FAR if gas_only else 0.01)
