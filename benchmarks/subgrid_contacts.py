@@ -48,7 +48,10 @@ def resolution_of(spec: str) -> tuple[str, MeshResolution]:
         if v in ("True", "False", "None"):
             parsed[k] = {"True": True, "False": False, "None": None}[v]
         else:
-            parsed[k] = float(v)
+            try:
+                parsed[k] = float(v)
+            except ValueError:  # a string field (cap_size_region)
+                parsed[k] = v
     return spec, replace(base, contacts=contacts, **parsed)
 
 

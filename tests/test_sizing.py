@@ -11,13 +11,11 @@ FAR, MIN = 0.1, 1e-4
 def _reference(points, circles, spheres, gas_size):
     """Brute force over every feature: the sizes written out from the module's definitions."""
     centres, radii = spheres
-    gas = np.all(
-        np.linalg.norm(points.T[:, None, :] - centres[None], axis=2) ** 2
-        >= radii[None] ** 2 * (1 - 1e-6),
-        axis=1,
-    )
+    r2 = np.linalg.norm(points.T[:, None, :] - centres[None], axis=2) ** 2
+    gas = np.all(r2 >= radii[None] ** 2 * (1 - 1e-6), axis=1)
+    solid = np.any(r2 < radii[None] ** 2 * (1 + 1e-6), axis=1)
     size = np.where(gas, gas_size, FAR)
-    for c, n, rho0, kind, s0, dm, g, gas_only, film in circles:
+    for c, n, rho0, kind, s0, dm, g, region, film in circles:
         v = points.T - c
         ax = v @ n
         rho = np.sqrt(np.maximum((v * v).sum(1) - ax**2, 0))
@@ -27,8 +25,8 @@ def _reference(points, circles, spheres, gas_size):
         else:
             h0, a, b, rstar = film
             s = s0 * (h0 + ((b + d) ** 2 - a * a) / (2 * rstar))
-        if gas_only:
-            s = np.where(gas, s, np.inf)
+        if region != "all":
+            s = np.where(gas if region == "gas" else solid, s, np.inf)
         size = np.minimum(size, s)
     return np.clip(size, MIN, FAR)
 
@@ -44,18 +42,18 @@ def test_sizes_match_the_formulas_everywhere():
         n = rng.normal(size=3)
         n /= np.linalg.norm(n)
         rho0 = rng.choice([0.0, 0.15])
-        gas_only = bool(rng.integers(2))
+        region = str(rng.choice(["all", "gas", "solid"]))
         if rng.integers(2):
             s0, dm, g = rng.uniform(0.005, 0.03), rng.uniform(0, 0.2), 0.3
-            sf.threshold(c[None], s0, dm, g, n[None], rho0, gas_only)
-            circles.append((c, n, rho0, "threshold", s0, dm, g, gas_only, None))
+            sf.threshold(c[None], s0, dm, g, n[None], rho0, region)
+            circles.append((c, n, rho0, "threshold", s0, dm, g, region, None))
         else:
             film = (rng.uniform(0, 0.01), 0.003, 0.15, 0.25)
-            sf.film(c[None], 0.3, *film, n[None], rho0, gas_only)
-            circles.append((c, n, rho0, "film", 0.3, 0, 0, gas_only, film))
+            sf.film(c[None], 0.3, *film, n[None], rho0, region)
+            circles.append((c, n, rho0, "film", 0.3, 0, 0, region, film))
     buf = sf.buffer(-0.5, 2.5)
     pts = rng.uniform(-0.2, 2.2, (3, 20000))
-    # points on sphere surfaces count as gas (gmsh's IncludeBoundary)
+    # points on sphere surfaces count as gas and as solid (gmsh's IncludeBoundary)
     k = rng.integers(6, size=500)
     dirs = rng.normal(size=(500, 3))
     dirs /= np.linalg.norm(dirs, axis=1)[:, None]
@@ -79,10 +77,12 @@ def test_circle_distance_and_clamps():
     assert sizes_at(sf2.buffer(-1, 1), np.zeros((3, 1)))[0] == MIN
 
 
-@pytest.mark.parametrize("gas_only", [True, False])
-def test_gas_only_features_skip_the_spheres(gas_only):
+@pytest.mark.parametrize(
+    "region, inside, surface, outside",
+    [("all", 0.01, 0.01, 0.01), ("gas", FAR, 0.01, 0.01), ("solid", 0.01, 0.01, FAR)],
+)
+def test_regions(region, inside, surface, outside):
     sf = SizeField(FAR, MIN, (np.array([[0.0, 0, 0]]), np.array([0.5])))
-    sf.threshold(np.array([[0.4, 0, 0]]), 0.01, 0.5, 0.3, gas_only=gas_only)
-    inside, outside = sizes_at(sf.buffer(-1, 1), np.array([[0.3, 0, 0], [0.6, 0, 0]]).T)
-    assert outside == pytest.approx(0.01)
-    assert inside == pytest.approx(FAR if gas_only else 0.01)
+    sf.threshold(np.array([[0.5, 0, 0]]), 0.01, 0.5, 0.3, region=region)
+    pts = np.array([[0.3, 0, 0], [0.5, 0, 0], [0.7, 0, 0]]).T
+    np.testing.assert_allclose(sizes_at(sf.buffer(-1, 1), pts), [inside, surface, outside])

@@ -62,9 +62,13 @@ class MeshResolution:
     cap_rim_factor: float = 0.08
     #: element size in the gas film around a cap, x its local width h(r), r >= b
     cap_film_factor: float = 0.3
-    #: element size on the cap and in the sphere below it, x b (the flux spreads from it;
-    #: 1 or more: no such field)
+    #: element size within b of a cap's rim, x b (1 or more: no such field)
     cap_size_factor: float = 1 / 6
+    #: where the film and the cap sizes act: ``"gas"`` (with the sphere surfaces), ``"all"``,
+    #: ``"solid"``. In the spheres they were not needed: on the 2 D cube of the 330 um bed they
+    #: made 35 % of the tetrahedra for 0.05-0.1 % of k_sg (docs/conduction.md)
+    cap_film_region: str = "gas"
+    cap_size_region: str = "gas"
     #: with subgrid contacts, pairs of spheres closer than this (D) without touching get caps
     #: and a coupling too (the film inside the cap is subgrid); 0: every gap is meshed
     subgrid_gap_D: float = 0.06
@@ -212,11 +216,14 @@ def build_mesh(
 def _build_mesh(geometry, resolution, threads, verbose) -> CubeMesh:
     import sys
 
+    from particlebed.errors import ParameterError
+
     res = resolution or MeshResolution()
     if res.contacts not in CONTACT_MODELS:
-        from particlebed.errors import ParameterError
-
         raise ParameterError("contacts", res.contacts, " or ".join(CONTACT_MODELS))
+    for name in ("cap_film_region", "cap_size_region"):
+        if getattr(res, name) not in sizing.REGIONS:
+            raise ParameterError(name, getattr(res, name), " or ".join(sizing.REGIONS))
     settings = [res] + [replace(res, **change) for change in MESH_RETRIES]
     for n, setting in enumerate(settings):
         try:
@@ -689,7 +696,7 @@ def _size_field(g: CubeGeometry, res: MeshResolution, caps: dict | None = None) 
             sf.threshold(cp, res.rim_factor * radii, 0.0, grading, _neck_axes(g, cp), radii)
         if res.film:  # the film around each contact, h(d) ~ d^2 / (2 R*), down to the neck
             h0 = max(res.neck_factor * float(radii.min()) / res.gap_factor, res.min_size_D)
-            sf.film(cp, res.gap_factor, h0, 0.0, 0.0, 0.25, gas_only=res.film_gas_only)
+            sf.film(cp, res.gap_factor, h0, 0.0, 0.0, 0.25, region=_film_region(res))
     # narrow gaps between non-touching spheres: refine around the closest points
     pairs, gap = _pairs(g.centres_D, g.radii_D, res.gap_refine_D)
     contact_set = {(int(i), int(j)) for i, j in g.contacts}
@@ -717,14 +724,18 @@ def _size_field(g: CubeGeometry, res: MeshResolution, caps: dict | None = None) 
             if res.film:
                 # the film between the spheres is h(d) ~ h0 + d^2 / (2 R*) thick at a distance
                 # d from the gap's middle: keep ``gap_factor`` x h(d) across it where it is thin
-                gas_only = res.film_gas_only
-                sf.film(mid[sel], res.gap_factor, width, 0.0, 0.0, rstar, gas_only=gas_only)
+                region = _film_region(res)
+                sf.film(mid[sel], res.gap_factor, width, 0.0, 0.0, rstar, region=region)
             else:
                 # the gas film between spheres a gap g apart is thin over a radius ~ sqrt(R g);
                 # refine a ball of half that radius to the gap width (never below gap_min_size_D)
                 zone = 0.5 * np.sqrt(0.5 * sizes[sel].max())
                 sf.threshold(mid[sel], res.gap_factor * width, zone, grading)
     return sf.buffer(-0.5, L + 0.5)
+
+
+def _film_region(res: MeshResolution) -> str:
+    return "gas" if res.film_gas_only else "all"
 
 
 def _neck_axes(g: CubeGeometry, cp: np.ndarray) -> np.ndarray:
@@ -742,8 +753,8 @@ def _cap_sizes(sf: SizeField, caps: dict, res: MeshResolution) -> None:
     """Sizes of the subgrid caps, at a distance d from a cap's rim (the circle of radius b about
     its centre, on either sphere): ``cap_rim_factor`` x b, graded; ``cap_film_factor`` x the width
     of the gas film that starts at the rim, h = h0 + ((b + d)^2 - a^2) / (2 R*), with the class
-    that sizes the cap; and ``cap_size_factor`` x b on the cap (every point of it is within b of
-    the rim) and in the sphere below it."""
+    that sizes the cap, in ``cap_film_region``; and ``cap_size_factor`` x b within b of the rim
+    (the whole cap is), in ``cap_size_region``."""
     for c, pair in enumerate(caps["classes"]):
         sel = np.nonzero(caps["class"] == c)[0]
         if not sel.size:
@@ -753,9 +764,10 @@ def _cap_sizes(sf: SizeField, caps: dict, res: MeshResolution) -> None:
         centres = np.vstack([caps["cap_i"][sel], caps["cap_j"][sel]])
         axes = np.vstack([caps["u"][sel], caps["u"][sel]])
         sf.threshold(centres, res.cap_rim_factor * b, 0.0, res.grading, axes, b)
-        sf.film(centres, res.cap_film_factor, h0, a, b, rstar, axes, b, res.film_gas_only)
+        sf.film(centres, res.cap_film_factor, h0, a, b, rstar, axes, b, res.cap_film_region)
         if res.cap_size_factor < 1.0:
-            sf.threshold(centres, res.cap_size_factor * b, b, res.grading, axes, b)
+            size = res.cap_size_factor * b
+            sf.threshold(centres, size, b, res.grading, axes, b, res.cap_size_region)
 
 
 def _check_orientation(points: np.ndarray, tets: np.ndarray) -> None:

@@ -2,20 +2,20 @@
 
 gmsh's own size fields (Distance + Threshold + MathEval + Restrict, one set per contact class,
 under a Min) made the element size cost about 60 us per point: on the 2 D default cube of the
-330 um paper bed 41 of the 3D mesher's 44 s went into "computing mesh sizes", and most of the
-10 s of the surface meshes too. Here the same sizes are one numba function that gmsh calls
-through its size callback (``gmshModelMeshSetSizeCallback``, a C function pointer, so no
-Python runs per point), with the features in a uniform cell grid so that a point looks only at
-the features that reach it.
+330 um paper bed 41 of the 3D mesher's 44 s went into "computing mesh sizes" (now 8 s for the
+3D mesh in all; the surface meshes, 8 s, hardly changed). Here the same sizes are one numba
+function that gmsh calls through its size callback (``gmshModelMeshSetSizeCallback``, a C
+function pointer, so no Python runs per point), with the features in a uniform cell grid so
+that a point looks only at the features that reach it.
 
 Every feature is a circle (a point is a circle of radius 0): at a distance d from it the size
 is either a *threshold*, ``s0`` up to ``dist_min`` and growing by ``grading`` per unit distance
 beyond, or a *film*, ``s0 (h0 + ((b + d)^2 - a^2) / (2 R*))`` (``s0`` times the width of the gas
 film between two spheres at a distance d beyond the radius b, R* = R1 R2 / (R1 + R2)). A feature
-may act in the gas only (and on its boundary, the sphere surfaces): whether a point is in the gas
-is decided from the spheres themselves. The size at a point is the smallest over the features,
-``gas_size`` in the gas, and ``far``, and never below ``min_size``. Distances are exact (gmsh's
-Distance field samples curves at a fixed number of points). All lengths in D.
+may act in the gas or in the spheres only (each with the sphere surfaces, their boundary): where
+a point is, is decided from the spheres themselves. The size at a point is the smallest over
+the features, ``gas_size`` in the gas, and ``far``, and never below ``min_size``. Distances are
+exact (gmsh's Distance field samples curves at a fixed number of points). All lengths in D.
 """
 
 import ctypes
@@ -24,12 +24,15 @@ import numpy as np
 from numba import carray, cfunc, njit, types
 
 #: columns of one feature row: centre (3), unit axis (3), radius, kind, s0, dist_min, grading,
-#: gas only, and the film's h0, a^2, b, 2 R*
+#: region (:data:`REGIONS`), and the film's h0, a^2, b, 2 R*
 _CX, _NX, _RHO, _KIND, _S0, _DM = 0, 3, 6, 7, 8, 9
-_GRADE, _GAS, _H0, _A2, _B, _TWO_RSTAR = 10, 11, 12, 13, 14, 15
+_GRADE, _REGION, _H0, _A2, _B, _TWO_RSTAR = 10, 11, 12, 13, 14, 15
 _NCOL = 16
 _HEAD = 16
 _THRESHOLD, _FILM = 0.0, 1.0
+#: where a feature acts: everywhere, in the gas, in the spheres (each with the sphere surfaces)
+REGIONS = {"all": 0.0, "gas": 1.0, "solid": 2.0}
+_GAS, _SOLID = REGIONS["gas"], REGIONS["solid"]
 
 
 class SizeField:
@@ -58,11 +61,12 @@ class SizeField:
         grading: float,
         axes: np.ndarray | None = None,
         radius: float | np.ndarray = 0.0,
-        gas_only: bool = False,
+        region: str = "all",
     ) -> None:
         """``size`` within ``dist_min`` of each circle (centre, unit axis, radius; points when
-        ``radius`` is 0), growing by ``grading`` per unit distance beyond it."""
-        self._add(centres, axes, radius, _THRESHOLD, size, dist_min, grading, gas_only)
+        ``radius`` is 0), growing by ``grading`` per unit distance beyond it; in ``region`` (a
+        key of :data:`REGIONS`)."""
+        self._add(centres, axes, radius, _THRESHOLD, size, dist_min, grading, region)
 
     def film(
         self,
@@ -74,15 +78,15 @@ class SizeField:
         rstar: float,
         axes: np.ndarray | None = None,
         radius: float | np.ndarray = 0.0,
-        gas_only: bool = False,
+        region: str = "all",
     ) -> None:
         """``factor`` x the film width h0 + ((b + d)^2 - a^2) / (2 R*) at a distance d from each
         circle."""
         n = len(np.asarray(centres).reshape(-1, 3))
         extra = np.tile([h0, a * a, b, 2.0 * rstar], (n, 1))
-        self._add(centres, axes, radius, _FILM, factor, 0.0, 0.0, gas_only, extra)
+        self._add(centres, axes, radius, _FILM, factor, 0.0, 0.0, region, extra)
 
-    def _add(self, centres, axes, radius, kind, s0, dm, grading, gas_only, extra=None) -> None:
+    def _add(self, centres, axes, radius, kind, s0, dm, grading, region, extra=None) -> None:
         c = np.asarray(centres, float).reshape(-1, 3)
         n = len(c)
         if n == 0:
@@ -97,7 +101,7 @@ class SizeField:
         rows[:, _S0] = np.maximum(s0, self.min_size)
         rows[:, _DM] = dm
         rows[:, _GRADE] = grading
-        rows[:, _GAS] = float(gas_only)
+        rows[:, _REGION] = REGIONS[region]
         if extra is not None:
             rows[:, _H0:] = extra
         self._rows.append(rows)
@@ -170,20 +174,25 @@ def size_at(buf: np.ndarray, x: float, y: float, z: float) -> float:
     j = min(max(int(np.floor((y - lo) / cell)), 0), nx - 1)
     m = min(max(int(np.floor((z - lo) / cell)), 0), nx - 1)
     c = (i * nx + j) * nx + m
-    # gas: inside no sphere (the sphere surfaces count as gas, like gmsh's IncludeBoundary)
-    gas = True
+    # gas: inside no sphere; solid: inside or on one (the sphere surfaces count as both, like
+    # gmsh's IncludeBoundary)
+    gas, solid = True, False
     for q in range(int(buf[s_start + c]), int(buf[s_start + c + 1])):
         k = int(buf[s_items + q])
         p = s_off + 4 * k
         dx, dy, dz = x - buf[p], y - buf[p + 1], z - buf[p + 2]
-        if dx * dx + dy * dy + dz * dz < buf[p + 3] * buf[p + 3] * (1.0 - 1e-6):
-            gas = False
-            break
+        r2, R2 = dx * dx + dy * dy + dz * dz, buf[p + 3] * buf[p + 3]
+        if r2 < R2 * (1.0 + 1e-6):
+            solid = True
+            if r2 < R2 * (1.0 - 1e-6):
+                gas = False
+                break
     size = gas_size if gas else far
     for q in range(int(buf[c_start + c]), int(buf[c_start + c + 1])):
         k = int(buf[c_items + q])
         p = n_rows_off + _NCOL * k
-        if buf[p + _GAS] > 0.0 and not gas:
+        region = buf[p + _REGION]
+        if (region == _GAS and not gas) or (region == _SOLID and not solid):
             continue
         vx, vy, vz = x - buf[p], y - buf[p + 1], z - buf[p + 2]
         ax = vx * buf[p + 3] + vy * buf[p + 4] + vz * buf[p + 5]
