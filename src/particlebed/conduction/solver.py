@@ -47,9 +47,6 @@ class ConductionProblem:
     (k_s, k_g, g) of the Knudsen model (``conduction/knudsen_operator.py``)."""
 
     def __init__(self, mesh: CubeMesh, pore_size_D: np.ndarray | None = None) -> None:
-        from skfem import Basis, BilinearForm, ElementTetP1, MeshTet, asm
-        from skfem.helpers import dot, grad
-
         t0 = time.perf_counter()
         self.mesh = mesh
         n = mesh.points.shape[1]
@@ -68,24 +65,9 @@ class ConductionProblem:
         self.tets_with_duplicates = tets
         pts = np.hstack([mesh.points, mesh.points[:, iface_nodes]])
         self.points_with_duplicates = pts
-        m = MeshTet(
-            np.ascontiguousarray(pts), np.ascontiguousarray(tets), validate=False, sort_t=False
-        )
-
-        @BilinearForm
-        def laplace(u, v, w):
-            return dot(grad(u), grad(v))
-
-        e = ElementTetP1()
-        self.K_s = asm(laplace, Basis(m, e, elements=np.nonzero(mesh.solid)[0])).tocsr()
-        self.K_g = asm(laplace, Basis(m, e, elements=np.nonzero(gas)[0])).tocsr()
-        self.C = self._interface_coupling(pts, mesh.interface, dup)
         ntot = pts.shape[1]
         self.n_total = ntot
-        # merge operator for the no-interface-resistance case: u = P u_base
-        cols = np.arange(ntot)
-        cols[n:] = iface_nodes
-        self.P = sp.csr_matrix((np.ones(ntot), (np.arange(ntot), cols)), shape=(ntot, n))
+        self._jump_operators: tuple | None = None  # K_s, K_g, C, P: assembled on first use
         # Dirichlet nodes (duplicates of boundary nodes included)
         self.bottom = np.concatenate([mesh.bottom, dup[mesh.bottom][dup[mesh.bottom] >= 0]])
         self.top = np.concatenate([mesh.top, dup[mesh.top][dup[mesh.top] >= 0]])
@@ -226,6 +208,42 @@ class ConductionProblem:
         )
 
     @property
+    def jump_operators(self) -> tuple[sp.csr_matrix, sp.csr_matrix, sp.csr_matrix, sp.csr_matrix]:
+        """(K_s, K_g, C, P) on the nodes with gas-side duplicates: the solid and gas stiffness,
+        the interface coupling, and the merge u = P u_base for perfect interfaces. Assembled on
+        first use: the Knudsen model (the default) needs none of them (its solid-only problem
+        is its own operator at k_g = 0)."""
+        if self._jump_operators is None:
+            from skfem import Basis, BilinearForm, ElementTetP1, MeshTet, asm
+            from skfem.helpers import dot, grad
+
+            t0 = time.perf_counter()
+            mesh, pts, n = self.mesh, self.points_with_duplicates, self.n_base
+            m = MeshTet(
+                np.ascontiguousarray(pts),
+                np.ascontiguousarray(self.tets_with_duplicates),
+                validate=False,
+                sort_t=False,
+            )
+
+            @BilinearForm
+            def laplace(u, v, w):
+                return dot(grad(u), grad(v))
+
+            e = ElementTetP1()
+            K_s = asm(laplace, Basis(m, e, elements=np.nonzero(mesh.solid)[0])).tocsr()
+            K_g = asm(laplace, Basis(m, e, elements=np.nonzero(~mesh.solid)[0])).tocsr()
+            C = self._interface_coupling(pts, mesh.interface, self.dup)
+            cols = np.arange(self.n_total)
+            cols[n:] = self.iface_nodes
+            P = sp.csr_matrix(
+                (np.ones(self.n_total), (np.arange(self.n_total), cols)), shape=(self.n_total, n)
+            )
+            self._jump_operators = (K_s, K_g, C, P)
+            self.assembly_time_s += time.perf_counter() - t0
+        return self._jump_operators
+
+    @property
     def knudsen(self):
         """The Knudsen model's operator (assembled on first use; needs ``pore_size_D``)."""
         if self._knudsen is None:
@@ -287,10 +305,11 @@ class ConductionProblem:
     ) -> sp.csr_matrix:
         """A for conductivities in W/m K and the nondimensional interface conductance D/R_K
         (W/m K); None means no interface resistance (duplicates merged)."""
-        A = k_s * self.K_s + k_g * self.K_g
+        K_s, K_g, C, P = self.jump_operators
+        A = k_s * K_s + k_g * K_g
         if interface_conductance_nd is None:
-            return (self.P.T @ A @ self.P).tocsr()
-        return (A + interface_conductance_nd * self.C).tocsr()
+            return (P.T @ A @ P).tocsr()
+        return (A + interface_conductance_nd * C).tocsr()
 
     def solve(
         self,
@@ -319,6 +338,13 @@ class ConductionProblem:
             g_D = jump_distance_m / D
             A = self.knudsen.matrix(k_s, k_g, g_D)
             h = g_D  # the AMG reuse test compares this coefficient between conditions
+        elif k_g == 0.0 and merged and self.pore_size_D is not None:
+            # solid only, with the Knudsen model's operator (the same P1 stiffness on the
+            # same nodes); its gas entries are explicit zeros, which carry nothing (a copy: the
+            # operator's pattern arrays are shared, and eliminate_zeros works in place)
+            A = self.knudsen.matrix(k_s, 0.0, 0.0).copy()
+            A.eliminate_zeros()
+            g_D = 0.0
         else:
             A = self.matrix(k_s, k_g, h)
             g_D = 0.0 if kapitza_resistance_m2K_W is None else k_g * kapitza_resistance_m2K_W / D
