@@ -19,6 +19,7 @@ sparse matrix-vector product with the (pattern x classes) operator and no sparse
 
 import numpy as np
 import scipy.sparse as sp
+from numba import njit
 
 
 def p1_stiffness(points: np.ndarray, tets: np.ndarray) -> np.ndarray:
@@ -68,28 +69,18 @@ class KnudsenOperator:
         frac = pos - lower
         n_classes = int(lower.max()) + 2 if s.size else 1
         self.class_pore_size_D = np.exp(s0 + self.h * np.arange(n_classes))
-        # common pattern: every node pair that shares an element
-        rows = np.repeat(tets.T, 4, axis=1).ravel()
-        cols = np.tile(tets.T, (1, 4)).ravel()
-        pattern = sp.csr_matrix((np.ones(rows.size), (rows, cols)), shape=(n, n))
-        pattern.sum_duplicates()
-        pattern.sort_indices()
-        self.indptr, self.indices = pattern.indptr, pattern.indices
+        # common pattern: every node pair that shares an element (compiled: the sparse-matrix
+        # route made 16 index pairs per element and took 4x the time and most of the memory)
+        self.indptr, self.indices = _node_pattern(np.ascontiguousarray(tets, np.int64), n)
         self.n = n
-        keys = (
-            np.repeat(np.arange(n, dtype=np.int64), np.diff(pattern.indptr)) * n + pattern.indices
-        )
-        nnz = keys.size
-        del pattern, rows, cols
+        nnz = self.indices.size
         self.solid_data = np.zeros(nnz)
         blocks = []
         for start in range(0, tets.shape[1], self.chunk):
             el = np.arange(start, min(start + self.chunk, tets.shape[1]))
             t = tets[:, el]
             local = p1_stiffness(points, t).reshape(len(el), 16)
-            slot = np.searchsorted(
-                keys, (np.repeat(t.T, 4, axis=1) * n + np.tile(t.T, (1, 4))).reshape(-1, 16)
-            )
+            slot = _slots(np.ascontiguousarray(t, np.int64), self.indptr, self.indices)
             is_solid = solid[el]
             if is_solid.any():
                 self.solid_data += np.bincount(
@@ -121,3 +112,61 @@ class KnudsenOperator:
         if k_g != 0.0:
             data = data + k_g * (self.gas_classes @ self.class_weights(jump_distance_D))
         return sp.csr_matrix((data, self.indices, self.indptr), shape=(self.n, self.n))
+
+
+@njit(cache=True)
+def _node_pattern(tets: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """CSR pattern (indptr, sorted indices) of the node pairs that share an element of ``tets``
+    (4 x m) on ``n`` nodes."""
+    m = tets.shape[1]
+    start = np.zeros(n + 1, np.int64)
+    for e in range(m):
+        for a in range(4):
+            start[tets[a, e] + 1] += 1
+    for i in range(n):
+        start[i + 1] += start[i]
+    incident = np.empty(4 * m, np.int64)
+    fill = start[:-1].copy()
+    for e in range(m):
+        for a in range(4):
+            v = tets[a, e]
+            incident[fill[v]] = e
+            fill[v] += 1
+    seen = np.full(n, -1, np.int64)
+    indptr = np.zeros(n + 1, np.int64)
+    for i in range(n):  # row sizes
+        c = 0
+        for q in range(start[i], start[i + 1]):
+            for a in range(4):
+                v = tets[a, incident[q]]
+                if seen[v] != i:
+                    seen[v] = i
+                    c += 1
+        indptr[i + 1] = indptr[i] + c
+    indices = np.empty(indptr[n], np.int64)
+    seen[:] = -1
+    for i in range(n):
+        c = indptr[i]
+        for q in range(start[i], start[i + 1]):
+            for a in range(4):
+                v = tets[a, incident[q]]
+                if seen[v] != i:
+                    seen[v] = i
+                    indices[c] = v
+                    c += 1
+        indices[indptr[i] : indptr[i + 1]] = np.sort(indices[indptr[i] : indptr[i + 1]])
+    return indptr, indices
+
+
+@njit(cache=True)
+def _slots(tets: np.ndarray, indptr: np.ndarray, indices: np.ndarray) -> np.ndarray:
+    """(m, 16) positions in the pattern of the local pairs (a, b), row-major, of each element."""
+    m = tets.shape[1]
+    out = np.empty((m, 16), np.int64)
+    for e in range(m):
+        for a in range(4):
+            row = tets[a, e]
+            lo, hi = indptr[row], indptr[row + 1]
+            for b in range(4):
+                out[e, 4 * a + b] = lo + np.searchsorted(indices[lo:hi], tets[b, e])
+    return out
