@@ -75,8 +75,7 @@ class ConductionProblem:
         self._knudsen = None
         # subgrid contacts: per contact class, the coupling of the caps' opposite points
         # (unit conductance per area); their h per condition from conduction/subgrid.py
-        self._caps = cap_couplings(mesh)
-        self._caps_neck = cap_couplings(mesh, neck=True)
+        self._caps, self._caps_neck = cap_coupling_pair(mesh)
         self._inner: dict[int, tuple] = {}
         self.assembly_time_s = time.perf_counter() - t0
         # earlier solutions per key: their span gives the Galerkin initial guess of the next solve
@@ -408,35 +407,42 @@ def cap_couplings(mesh: CubeMesh, neck: bool = False) -> list[sp.csr_matrix]:
     point is located in the other cap's triangles (a point that falls just outside, where a
     cube face cuts the two caps a little differently, takes the nearest triangle). As a sum of
     squares the matrix is positive semidefinite whatever the quadrature."""
+    return cap_coupling_pair(mesh)[1 if neck else 0]
+
+
+def cap_coupling_pair(mesh: CubeMesh) -> tuple[list[sp.csr_matrix], list[sp.csr_matrix]]:
+    """:func:`cap_couplings` without and with ``neck``, from one evaluation of the mortar
+    terms (the two differ only in the links' weights)."""
     if mesh.links is None or mesh.links.size == 0:
-        return []
+        return [], []
     n = mesh.points.shape[1]
     tris = {
         int(c): mesh.cap_triangles[:, mesh.cap_of_triangle == c]
         for c in np.unique(mesh.cap_of_triangle)
     }
     per_class: list[list] = [[] for _ in mesh.contact_classes]
-    weights = mesh.link_weight
-    if neck:
-        nw = mesh.link_neck_weight
-        weights = weights * (np.ones_like(weights) if nw is None else nw)
-    for (ca, cb), cls, w, shift in zip(
-        mesh.links, mesh.link_class, weights, mesh.link_shift, strict=True
+    nw = mesh.link_neck_weight
+    neck_weights = np.ones(len(mesh.links)) if nw is None else np.asarray(nw, float)
+    for (ca, cb), cls, w, wn, shift in zip(
+        mesh.links, mesh.link_class, mesh.link_weight, neck_weights, mesh.link_shift, strict=True
     ):
         ta, tb = tris.get(int(ca)), tris.get(int(cb))
         if ta is None or tb is None or w == 0.0:
             continue
         for src, dst, s in ((ta, tb, shift), (tb, ta, -shift)):
-            per_class[cls].append(_mortar_terms(mesh.points, src, dst, s, 0.5 * w))
-    out = []
+            per_class[cls].append((*_mortar_terms(mesh.points, src, dst, s, 0.5 * w), wn))
+    out: tuple[list, list] = ([], [])
     for terms in per_class:
         if not terms:
-            out.append(sp.csr_matrix((n, n)))
+            out[0].append(sp.csr_matrix((n, n)))
+            out[1].append(sp.csr_matrix((n, n)))
             continue
         rows = np.concatenate([t[0] for t in terms])
         cols = np.concatenate([t[1] for t in terms])
         vals = np.concatenate([t[2] for t in terms])
-        out.append(sp.csr_matrix((vals, (rows, cols)), shape=(n, n)))
+        scale = np.concatenate([np.full(t[2].size, t[3]) for t in terms])
+        out[0].append(sp.csr_matrix((vals, (rows, cols)), shape=(n, n)))
+        out[1].append(sp.csr_matrix((vals * scale, (rows, cols)), shape=(n, n)))
     return out
 
 
