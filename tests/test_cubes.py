@@ -14,8 +14,7 @@ from particlebed.errors import ParameterError
 from particlebed.physics.solid import silica
 from particlebed.structure import Packing
 from particlebed.structure.analysis import free_surface_height
-
-D = 330e-6
+from study_stubs import TINY_STUDY, D, grid_bed, stub_pour_and_mesh
 
 
 def _bed(nx=6, ny=6, nz=9, spacing=1.0, box_z=12.0, jitter=0.0) -> Packing:
@@ -163,49 +162,17 @@ def test_conductivity_cli_prints_each_cube_and_the_mean(coarse, tmp_path, capsys
 
 
 # ---------------------------------------------------------------- run / reproduce --cubes
-STUDY = """
-[bed]
-diameter_m = "330um"
-[conditions]
-temperatures_K = ["27C"]
-pressures_Pa = ["20torr", "760torr"]
-[conduction]
-structures = ["dem", "sc"]
-edge_D = 1.2
-sc_cells = 1
-vacuum_row = true
-[dem]
-n_particles = 441
-box_D = [7, 7, 12]
-"""
-
-
 @pytest.fixture
 def stubbed(monkeypatch):
-    """run_study without a pour or a mesh: the bed is a jittered 7 x 7 x 9 grid of spheres
-    (room for 2 x 2 x 3 cubes of 1.2 D: the middle lies between cubes), every 'mesh' is a
-    marker file and every solve :func:`_fake_solve`. Returns the list of solved cubes' origins
-    (D), one entry per solve."""
+    """run_study without a pour or a mesh: the bed is :func:`study_stubs.grid_bed` (room for
+    2 x 2 x 3 cubes of 1.2 D: the middle lies between cubes), every 'mesh' a marker file and
+    every solve :func:`_fake_solve`. Returns the list of solved cubes' origins (D), one entry
+    per solve."""
     import types
 
-    import particlebed.conduction.mesh as mesh_module
     import particlebed.conduction.study as conduction_study
-    import particlebed.io.mesh_cache as mesh_cache
-    import particlebed.study as st
-    from particlebed.io.atomic import write_json
-    from particlebed.io.packing import write_csv
 
     solved = []
-
-    def pour(dem_config, out, material=None, progress=None, announce=None, note=None):
-        folder = out / f"packing_330um_s{dem_config.seed}"
-        if not (folder / "summary.json").is_file():
-            folder.mkdir(parents=True)
-            bed = _bed(7, 7, 9, box_z=12.0, jitter=0.02)
-            write_csv(bed, folder / "packing.csv")
-            density = {"bulk_packing_density": 0.55, "bed_packing_density": 0.5}
-            write_json(folder / "summary.json", {**density, "coordination_number": 5.0})
-        return folder
 
     def solve(geom, material, gas, mesh=None, conditions=(), on_case=None, **kwargs):
         solved.append(tuple(np.round(np.array(geom.cube_origin_m) / geom.diameter_m, 6)))
@@ -214,13 +181,8 @@ def stubbed(monkeypatch):
             on_case(c)
         return types.SimpleNamespace(timings_s={"solves": 0.0}, to_dict=result.to_dict), None
 
-    monkeypatch.setattr(st, "ensure_packing", pour)
+    stub_pour_and_mesh(monkeypatch, bulk_packing_density=0.55)
     monkeypatch.setattr(conduction_study, "cube_conductivity", solve)
-    monkeypatch.setattr(
-        mesh_module, "build_mesh", lambda geom, res: types.SimpleNamespace(n_elements=7)
-    )
-    monkeypatch.setattr(mesh_cache, "save_mesh", lambda mesh, path, key: path.write_text(key))
-    monkeypatch.setattr(mesh_cache, "load_mesh", lambda path, key: None)
     return solved
 
 
@@ -245,7 +207,7 @@ def test_run_cubes_rows_are_the_mean_and_spread_of_their_cases(stubbed, tmp_path
     cubes' case files with their sample standard deviations and n_cubes; the SC rows one cell
     (NaN std, null in results.json); cubes stored under their own names."""
     cfg = tmp_path / "bed.toml"
-    cfg.write_text(STUDY)
+    cfg.write_text(TINY_STUDY)
     out = tmp_path / "out"
     assert main(["run", str(cfg), "--out", str(out), "--cubes", "3"]) == 0
     assert len(stubbed) == 4  # three DEM cubes and the SC cell
@@ -280,7 +242,7 @@ def test_a_rerun_with_another_number_of_cubes_uses_exactly_its_cubes(stubbed, tm
     """3 cubes, then 2 (both reused, the third's files not read), then 1: the central cube,
     which is not the grid's first here, is solved again and the row is its own value."""
     cfg = tmp_path / "bed.toml"
-    cfg.write_text(STUDY.replace('["dem", "sc"]', '["dem"]'))
+    cfg.write_text(TINY_STUDY.replace('["dem", "sc"]', '["dem"]'))
     out = tmp_path / "out"
     assert main(["run", str(cfg), "--out", str(out), "--cubes", "3"]) == 0
     three = list(stubbed)
@@ -300,7 +262,7 @@ def test_a_rerun_with_another_number_of_cubes_uses_exactly_its_cubes(stubbed, tm
     assert "dem: 2 stored conditions had other inputs, solved again" in err
     gas = _results(out)[("dem", 101325.0)]
     assert int(gas["n_cubes"]) == 1 and gas["k_sg_std_W_mK"] == "nan"
-    central = cube_from_packing(_bed(7, 7, 9, box_z=12.0, jitter=0.02), silica(), 1.2)
+    central = cube_from_packing(grid_bed(), silica(), 1.2)
     (origin,) = {tuple(np.round(np.array(central.cube_origin_m) / D, 6))}
     assert stubbed[-1] == origin
     (row,) = [r for r in json.loads((out / "results.json").read_text()) if r["pressure_Pa"] > 1e5]

@@ -7,64 +7,23 @@ import csv
 import json
 import types
 
-import numpy as np
 import pytest
 
 from particlebed.cli.main import main
 from particlebed.errors import ParameterError
-from particlebed.structure import Packing
-
-D = 330e-6
-STUDY = """
-[bed]
-diameter_m = "330um"
-gas = "N2"
-[conditions]
-temperatures_K = ["27C"]
-pressures_Pa = ["20torr", "760torr"]
-[conduction]
-structures = ["dem", "sc"]
-edge_D = 1.2
-sc_cells = 1
-vacuum_row = true
-[dem]
-n_particles = 441
-box_D = [7, 7, 12]
-"""
-
-
-def _bed() -> Packing:
-    """A jittered 7 x 7 x 9 grid of touching spheres of D (a bulk of 3 x 3 x 5 spheres)."""
-    g = np.stack(np.meshgrid(np.arange(7), np.arange(7), np.arange(9), indexing="ij"), -1)
-    x = (g.reshape(-1, 3) + 0.5) * D
-    x = x + np.random.default_rng(3).uniform(-0.02, 0.02, x.shape) * D
-    return Packing(x, np.full(len(x), D / 2), (7 * D, 7 * D, 12 * D))
+from study_stubs import TINY_STUDY, D, stub_pour_and_mesh
 
 
 @pytest.fixture
 def stubbed(monkeypatch):
-    """run_study without a pour or a mesh (the bed is :func:`_bed`, every solve a stand-in);
-    the network is real but counted. Returns the log: ("fem", structure) per FEM cube solved,
-    ("network", n conditions) per network call."""
-    import particlebed.conduction.mesh as mesh_module
+    """run_study without a pour or a mesh (the bed is :func:`study_stubs.grid_bed`, every
+    solve a stand-in); the network is real but counted. Returns the log: ("fem", structure)
+    per FEM cube solved, ("network", n conditions) per network call."""
     import particlebed.conduction.study as conduction_study
-    import particlebed.io.mesh_cache as mesh_cache
     import particlebed.network
-    import particlebed.study as st
     from particlebed.conduction import ConductivityCase, ConductivityResult
-    from particlebed.io.atomic import write_json
-    from particlebed.io.packing import write_csv
 
     log = []
-
-    def pour(dem_config, out, material=None, progress=None, announce=None, note=None):
-        folder = out / f"packing_330um_s{dem_config.seed}"
-        if not (folder / "summary.json").is_file():
-            folder.mkdir(parents=True)
-            write_csv(_bed(), folder / "packing.csv")
-            summary = {"bulk_packing_density": 0.52, "bed_packing_density": 0.5}
-            write_json(folder / "summary.json", {**summary, "coordination_number": 5.0})
-        return folder
 
     def solve(geom, material, gas, mesh=None, conditions=(), on_case=None, **kwargs):
         log.append(("fem", "dem" if geom.structure == "packing" else geom.structure))
@@ -85,18 +44,13 @@ def stubbed(monkeypatch):
         log.append(("network", len(args[2]) * len(args[3])))
         return network(packing, *args, **kwargs)
 
-    monkeypatch.setattr(st, "ensure_packing", pour)
+    stub_pour_and_mesh(monkeypatch, bulk_packing_density=0.52)
     monkeypatch.setattr(conduction_study, "cube_conductivity", solve)
     monkeypatch.setattr(particlebed.network, "network_conductivity", counted)
-    monkeypatch.setattr(
-        mesh_module, "build_mesh", lambda geom, res: types.SimpleNamespace(n_elements=7)
-    )
-    monkeypatch.setattr(mesh_cache, "save_mesh", lambda mesh, path, key: path.write_text(key))
-    monkeypatch.setattr(mesh_cache, "load_mesh", lambda path, key: None)
     return log
 
 
-def _run(tmp_path, capsys, *options, config=STUDY) -> tuple[dict, str]:
+def _run(tmp_path, capsys, *options, config=TINY_STUDY) -> tuple[dict, str]:
     """``particlebed run`` into tmp_path/out; the results.csv rows by (structure, model, P)
     and stderr."""
     cfg = tmp_path / "bed.toml"
@@ -182,7 +136,7 @@ def test_network_rows_are_stored_reused_and_recomputed_for_a_changed_gas(stubbed
     assert rows3[("dem", "network", 101325.0)] == net and ("sc", "fem", 101325.0) in rows3
     assert [p.stat().st_mtime_ns for p in stored] == written
 
-    rows4, err = _run(tmp_path, capsys, "--model", "network", config=STUDY.replace("N2", "He"))
+    rows4, err = _run(tmp_path, capsys, "--model", "network", config=TINY_STUDY.replace("N2", "He"))
     assert stubbed == [("network", 2), ("fem", "sc")]
     assert 'dem network: 2 stored conditions had other inputs, solved again (study.gas: "N2"' in err
     he = rows4[("dem", "network", 101325.0)]

@@ -1,0 +1,64 @@
+"""What the stubbed `run` tests share (test_cubes.py, test_study_network.py): a tiny study, the
+bed that stands in for its pour, and the pour and mesh stubs. Each test file stubs the FEM
+solve its own way."""
+
+import types
+
+import numpy as np
+
+from particlebed.structure import Packing
+
+D = 330e-6
+
+#: Two pressures, DEM and SC, 1.2 D cubes: 2 x 2 x 3 cubes fit in :func:`grid_bed`.
+TINY_STUDY = """
+[bed]
+diameter_m = "330um"
+gas = "N2"
+[conditions]
+temperatures_K = ["27C"]
+pressures_Pa = ["20torr", "760torr"]
+[conduction]
+structures = ["dem", "sc"]
+edge_D = 1.2
+sc_cells = 1
+vacuum_row = true
+[dem]
+n_particles = 441
+box_D = [7, 7, 12]
+"""
+
+
+def grid_bed() -> Packing:
+    """A jittered 7 x 7 x 9 grid of touching spheres of D in a 7 x 7 x 12 D box (a bulk of
+    3 x 3 x 5 spheres)."""
+    g = np.stack(np.meshgrid(np.arange(7), np.arange(7), np.arange(9), indexing="ij"), -1)
+    x = (g.reshape(-1, 3) + 0.5) * D
+    x = x + np.random.default_rng(3).uniform(-0.02, 0.02, x.shape) * D
+    return Packing(x, np.full(len(x), D / 2), (7 * D, 7 * D, 12 * D))
+
+
+def stub_pour_and_mesh(monkeypatch, bulk_packing_density: float) -> None:
+    """run_study without a pour or a mesh: the pour writes :func:`grid_bed` (with this bulk
+    density in its summary), every 'mesh' has 7 elements and is stored as a marker file."""
+    import particlebed.conduction.mesh as mesh_module
+    import particlebed.io.mesh_cache as mesh_cache
+    import particlebed.study as st
+    from particlebed.io.atomic import write_json
+    from particlebed.io.packing import write_csv
+
+    def pour(dem_config, out, material=None, progress=None, announce=None, note=None):
+        folder = out / f"packing_330um_s{dem_config.seed}"
+        if not (folder / "summary.json").is_file():
+            folder.mkdir(parents=True)
+            write_csv(grid_bed(), folder / "packing.csv")
+            density = {"bulk_packing_density": bulk_packing_density, "bed_packing_density": 0.5}
+            write_json(folder / "summary.json", {**density, "coordination_number": 5.0})
+        return folder
+
+    monkeypatch.setattr(st, "ensure_packing", pour)
+    monkeypatch.setattr(
+        mesh_module, "build_mesh", lambda geom, res: types.SimpleNamespace(n_elements=7)
+    )
+    monkeypatch.setattr(mesh_cache, "save_mesh", lambda mesh, path, key: path.write_text(key))
+    monkeypatch.setattr(mesh_cache, "load_mesh", lambda path, key: None)
