@@ -147,3 +147,43 @@ def test_neck_share_of_a_cap_cut_by_a_cube_face():
     assert _disk_fraction(np.array([0.5, 0.0, 0.0]), u, 0.01, 1.0) == pytest.approx(0.25, abs=0.02)
     assert _disk_fraction(np.array([0.5, -0.02, 0.5]), u, 0.01, 1.0) == 0.0
     assert _disk_fraction(np.array([0.5, 0.5, 0.5]), u, 0.0, 1.0) == 0.0  # a gap
+
+
+def test_solid_coarse_space_keeps_the_solution_and_cuts_iterations(sc_subgrid_mesh):
+    """The coarse space of one constant per solid piece (the spheres, joined only by their
+    caps' couplings) changes CG's path, not the answer: the same k to 1e-9 with and without,
+    in vacuum and with gas, and no more iterations."""
+    from particlebed.conduction.solver import solid_pieces
+
+    _, m = sc_subgrid_mesh
+    assert np.unique(solid_pieces(m)[solid_pieces(m) >= 0]).size == 8  # the cell's 8 eighths
+    out = {}
+    for space in ("none", "solids"):
+        p = ConductionProblem(m)
+        p.coarse_space = space
+        out[space] = [p.solve(1.0, 0.0, None, rtol=1e-11), p.solve(1.4, 0.026, 1e-4, rtol=1e-11)]
+    for a, b in zip(out["none"], out["solids"], strict=True):
+        assert b.k_W_mK == pytest.approx(a.k_W_mK, rel=1e-9)
+        assert b.iterations <= a.iterations
+
+
+def test_balancing_preconditioner_is_symmetric_and_exact_on_the_coarse_space():
+    """(I - QA) M (I - AQ) + Q with Q = Z (Z^T A Z)^-1 Z^T: symmetric for a symmetric M, and
+    it inverts A on the span of Z exactly (P A Z y = Z y), whatever M is."""
+    import scipy.sparse as sp
+
+    from particlebed.conduction.solver import _with_coarse_space
+
+    rng = np.random.default_rng(3)
+    n = 60
+    B = sp.random(n, n, density=0.1, random_state=4)
+    A = (B @ B.T + sp.eye(n)).tocsr()
+    label = rng.integers(-1, 5, n)
+    keep = label >= 0
+    Z = sp.csr_matrix((np.ones(keep.sum()), (np.nonzero(keep)[0], label[keep])), shape=(n, 5))
+    Mdense = np.diag(rng.uniform(0.5, 2.0, n))
+    P = _with_coarse_space(A, sp.csr_matrix(Mdense), Z, "balancing")
+    x, y = rng.normal(size=n), rng.normal(size=n)
+    assert x @ (P @ y) == pytest.approx(y @ (P @ x), rel=1e-12)
+    c = rng.normal(size=5)
+    np.testing.assert_allclose(P @ (A @ (Z @ c)), Z @ c, rtol=1e-10, atol=1e-12)

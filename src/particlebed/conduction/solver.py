@@ -1,5 +1,14 @@
 """Steady conduction through the cube: P1 finite elements (scikit-fem), Kapitza interfaces,
-classical-AMG-preconditioned CG (pyamg).
+CG preconditioned by classical AMG (pyamg) balanced with a coarse space of one constant per
+solid piece.
+
+The spheres conduct 50-1000 times better than the gas around them and, with subgrid contacts,
+touch each other only through their caps' couplings: the slowest error modes of CG are one
+temperature per sphere, which AMG's smoother and coarsening, both local, remove only slowly
+(266 CG iterations for the solid-only problem of the 4 D cube of the 330 um paper bed). The
+balancing preconditioner (I - QA) M (I - AQ) + Q, with Q = Z (Z^T A Z)^-1 Z^T and Z the
+indicators of the solid pieces, solves those modes exactly every iteration (15 iterations;
+the gas conditions 54-100 -> 23-31; BENCHMARKS.md).
 
 Nondimensional form (lengths in D): the system matrix is
 
@@ -90,10 +99,21 @@ class ConductionProblem:
     #: AMG hierarchies kept per key (one per pressure of a T x P grid; memory: each is about
     #: the size of the matrix).
     max_hierarchies = 3
+    #: a stored AMG hierarchy preconditions a condition whose log10 coefficients (k_g / k_s,
+    #: interface conductance / k_s) are all within this of its own (a factor 10: with the
+    #: coarse space of the solid pieces, a hierarchy of a condition that far away costs 1-4
+    #: more CG iterations and saves a setup worth about 10, on the 4 D DEM cube of the 330 um
+    #: paper bed, BENCHMARKS.md)
+    reuse_within = 1.0
     #: CG preconditioner, a key of :data:`PRECONDITIONERS`.
     preconditioner = "classical"
     #: BLAS threads during CG (None: leave BLAS as it is).
     blas_threads: int | None = 1
+    #: coarse space added to the AMG preconditioner: "solids" (one constant per connected
+    #: piece of solid, :func:`solid_pieces`) or "none"
+    coarse_space = "solids"
+    #: how the coarse space joins the AMG cycle: "balancing" or "additive"
+    coarse_mode = "balancing"
 
     def _cg(
         self,
@@ -103,10 +123,12 @@ class ConductionProblem:
         rtol: float,
         key: str,
         coeffs: np.ndarray,
+        free: np.ndarray | None = None,
     ) -> tuple[np.ndarray, int]:
         """CG to the relative residual ``rtol`` from ``x0``, preconditioned by a stored
-        hierarchy whose ``coeffs`` are within 0.3 (a factor 2) of these, else by a new one;
-        a stored one that needs over twice its first solve's iterations is replaced.
+        hierarchy whose ``coeffs`` are within :attr:`reuse_within` of these, else by a new one
+        (a stored one that needs over twice its first solve's iterations is replaced), and,
+        given the ``free`` nodes, by the coarse space of :attr:`coarse_space`.
 
         BLAS runs on ``blas_threads`` (1) here: CG's vector operations are too small to gain
         from more, and threads that spin beside another busy process (a second study worker)
@@ -115,7 +137,7 @@ class ConductionProblem:
         from threadpoolctl import threadpool_limits
 
         stored = [h for h in self._amg.get(key, []) if h[0] == Aff.shape[0]]
-        near = [h for h in stored if np.all(np.abs(h[3] - coeffs) < 0.3)]
+        near = [h for h in stored if np.all(np.abs(h[3] - coeffs) < self.reuse_within)]
         entry = min(near, key=lambda h: np.abs(h[3] - coeffs).sum()) if near else None
         with threadpool_limits(limits=self.blas_threads, user_api="blas"):
             for _attempt in (0, 1):
@@ -130,8 +152,11 @@ class ConductionProblem:
 
                 reused = entry[2] is not None
                 limit = 2 * entry[2] + 20 if reused else 2000
+                M = entry[1]
+                if self.coarse_space == "solids" and free is not None:
+                    M = _with_coarse_space(Aff, M, self._piece_basis(free), self.coarse_mode)
                 x, info = cg(
-                    Aff, rhs, x0=x0, rtol=rtol, atol=0.0, M=entry[1], maxiter=limit, callback=count
+                    Aff, rhs, x0=x0, rtol=rtol, atol=0.0, M=M, maxiter=limit, callback=count
                 )
                 if info == 0 or not reused:
                     break
@@ -143,6 +168,20 @@ class ConductionProblem:
             stored = [*stored, (entry[0], entry[1], it, entry[3])][-self.max_hierarchies :]
         self._amg[key] = stored
         return x, it
+
+    def _piece_basis(self, free: np.ndarray) -> sp.csr_matrix:
+        """Indicator columns of the solid pieces on the free nodes (free x pieces)."""
+        if not hasattr(self, "_pieces"):
+            self._pieces = solid_pieces(self.mesh)
+        label = np.full(free.size, -1)
+        label[: self._pieces.size] = self._pieces
+        lf = label[free]
+        keep = lf >= 0
+        _, col = np.unique(lf[keep], return_inverse=True)
+        rows = np.nonzero(keep)[0]
+        return sp.csr_matrix(
+            (np.ones(rows.size), (rows, col)), shape=(free.sum(), int(col.max(initial=-1)) + 1)
+        )
 
     def _snapshots_of(self, key: str, size: int) -> list[np.ndarray]:
         """This key's earlier solutions of the same size (another set of free nodes starts
@@ -372,7 +411,7 @@ class ConductionProblem:
             # the hierarchy of a nearby condition (within a factor 2 in k_g/k_s and in the
             # interface conductance) preconditions this one; far away it preconditions badly
             coeffs = np.log10([max(k_g / k_s, 1e-300), max((h or 0.0) / k_s, 1e-300)])
-            x, it = self._cg(Aff, rhs, x0, rtol, key, coeffs)
+            x, it = self._cg(Aff, rhs, x0, rtol, key, coeffs, free)
             u[free] = x
             snaps = self._snapshots_of(key, x.size)
             self._snapshots[key] = (snaps + [x])[max(0, len(snaps) + 1 - self.max_snapshots) :]
@@ -492,6 +531,55 @@ def _mortar_terms(points, src, dst, shift, weight):
     cols = np.tile(nodes, (1, 6)).ravel()
     vals = (wq[:, None, None] * phi[:, :, None] * phi[:, None, :]).reshape(len(xq), 36).ravel()
     return rows, cols, vals
+
+
+def solid_pieces(mesh: CubeMesh) -> np.ndarray:
+    """Label of the connected piece of solid (joined through solid tetrahedra) of every mesh
+    node; -1 for nodes of no solid tetrahedron. With subgrid contacts each sphere is a piece."""
+    from scipy.sparse.csgraph import connected_components
+
+    n = mesh.points.shape[1]
+    t = mesh.tets[:, mesh.solid]
+    rows = np.concatenate([t[0], t[0], t[0]])
+    cols = np.concatenate([t[1], t[2], t[3]])
+    G = sp.csr_matrix((np.ones(rows.size), (rows, cols)), shape=(n, n))
+    _, label = connected_components(G, directed=False)
+    in_solid = np.zeros(n, bool)
+    in_solid[t.ravel()] = True
+    _, label = np.unique(np.where(in_solid, label, -1), return_inverse=True)
+    return np.where(in_solid, label - (0 if in_solid.all() else 1), -1)
+
+
+def _with_coarse_space(A: sp.csr_matrix, M, Z: sp.csr_matrix, mode: str):
+    """The preconditioner M with the coarse space Z (n x c) added: Q = Z (Z^T A Z)^-1 Z^T;
+    "additive" M + Q, "balancing" (I - Q A) M (I - A Q) + Q (symmetric). A Z is formed once
+    (it has about one entry per row near a solid piece), so the balancing costs two sparse
+    products far cheaper than one with A per application."""
+    from scipy.linalg import LinAlgError, cho_factor, cho_solve
+    from scipy.sparse.linalg import LinearOperator
+
+    if Z.shape[1] == 0:
+        return M
+    AZ = (A @ Z).tocsr()
+    ZTA = AZ.T.tocsr()  # (A Z)^T = Z^T A: A is symmetric
+    try:
+        fac = cho_factor((Z.T @ AZ).toarray())
+    except LinAlgError:  # a piece without a free conducting node: AMG alone, as before
+        return M
+    ZT = Z.T.tocsr()
+
+    if mode == "additive":
+
+        def apply(r):
+            return M @ r + Z @ cho_solve(fac, ZT @ r)
+    else:
+
+        def apply(r):
+            y = cho_solve(fac, ZT @ r)
+            v = M @ (r - AZ @ y)
+            return v + Z @ (y - cho_solve(fac, ZTA @ v))
+
+    return LinearOperator(A.shape, matvec=apply, dtype=float)
 
 
 def classical_amg(A: sp.csr_matrix):
