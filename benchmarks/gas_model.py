@@ -56,7 +56,7 @@ def main() -> None:
     t0 = time.perf_counter()
     op = problem.knudsen
     t_kn_asm = time.perf_counter() - t0
-    print(f"{label}: {mesh.n_elements} tets, {op.n_classes} pore classes")
+    print(f"{label}: {mesh.n_elements} tets")
     print(
         f"mesh {t_mesh:.1f} s, pore sizes {t_pore:.2f} s, jump-model assembly {t_jump_asm:.2f} s, "
         f"Knudsen operator {t_kn_asm:.2f} s"

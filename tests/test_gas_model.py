@@ -77,33 +77,37 @@ def test_knudsen_operator_without_rarefaction_is_the_merged_matrix():
     assert abs(A - B).max() < 1e-12 * abs(B).max()
 
 
-def test_pore_class_interpolation_error_is_below_its_bound():
-    """Each element's weight 1/(1 + 2g/l_e) is interpolated between two classes; the error is
-    at most 0.0962 h^2 / 8 (logistic curvature), 6e-4 at the class ratio 1.25."""
+def test_every_gas_element_has_its_own_exact_weight():
+    """The compiled assembly is sum_e c_e K_e with c_e = k_g / (1 + 2 g / l_e) exactly, element
+    by element: against scikit-fem's P1 stiffness of each element times its weight (an
+    independent assembly), for pore sizes spread over four decades, and bit-identical on a
+    second call."""
+    import scipy.sparse as sp
+    from skfem import Basis, BilinearForm, ElementTetP1, MeshTet, asm
+    from skfem.helpers import dot, grad
+
     from particlebed.conduction.knudsen_operator import KnudsenOperator
 
     mesh = sandwich_mesh((0.3, 0.3, 0.3))
     gas = np.nonzero(~mesh.solid)[0]
-    # one element per gas tet, a spread of pore sizes; compare the assembled gas matrix with
-    # the exact weighted sum over elements
     rng = np.random.default_rng(1)
     pore = np.exp(rng.uniform(np.log(1e-4), 0.0, gas.size))
     op = KnudsenOperator(mesh.points, mesh.tets, mesh.solid, pore)
-    from particlebed.conduction.knudsen_operator import p1_stiffness
+    m = MeshTet(mesh.points, mesh.tets, validate=False, sort_t=False)
 
-    local = p1_stiffness(mesh.points, mesh.tets[:, gas])
-    bound = 0.0962 * np.log(1.25) ** 2 / 8
+    @BilinearForm
+    def weighted(u, v, w):
+        return w.c * dot(grad(u), grad(v))
+
+    basis = Basis(m, ElementTetP1())
+    k_s, k_g = 1.7, 0.03
     for g in (1e-4, 1e-2, 1.0):
-        w = pore / (pore + 2 * g)
-        approx = op.gas_classes @ op.class_weights(g)
-        # per element: recover by assembling each element alone is costly; instead check the
-        # total (sum of all entries of the diagonal), which is linear in the weights
-        exact_diag = np.einsum("e,eii->", w, local)
-        lo, hi = np.einsum("e,eii->", w - bound, local), np.einsum("e,eii->", w + bound, local)
-        diag = op.indices == np.repeat(np.arange(op.n), np.diff(op.indptr))
-        total = approx[diag].sum()
-        assert lo <= total <= hi
-        assert abs(total - exact_diag) > 0 or g == 0  # it is an approximation, not a copy
+        c = np.full(mesh.n_elements, k_s)
+        c[gas] = k_g * pore / (pore + 2 * g)
+        B = asm(weighted, basis, c=np.repeat(c[:, None], basis.X.shape[1], axis=1))
+        A = op.matrix(k_s, k_g, g)
+        assert abs(A - sp.csr_matrix(B)).max() < 1e-12 * abs(B).max()
+        assert np.array_equal(op.matrix(k_s, k_g, g).data, A.data)
 
 
 @pytest.mark.parametrize("ratio, tolerance", [(1.2, 0.02), (1.5, 0.03)])

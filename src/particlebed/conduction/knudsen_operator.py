@@ -1,20 +1,16 @@
-"""The system matrix of the Knudsen gas model, assembled once and recombined per condition.
+"""The system matrix of the Knudsen gas model, assembled per condition in compiled code.
 
 Every gas tetrahedron e conducts with k_g / (1 + 2 g / l_e) (``physics.rarefaction``), l_e its
-pore size, g the jump distance of the condition. Solid and gas share their nodes (no interface
-jump in this model). The gas elements are sorted into pore-size classes l_c, spaced by a
-factor ``class_ratio`` on a log scale, and each element's stiffness is split between the two
-classes around it with hat-function weights in log l. Then, for any g,
+pore size, g the jump distance of the condition; every solid one with k_s. Solid and gas share
+their nodes (no interface jump in this model). So
 
-    A(k_s, k_g, g) = k_s K_s + k_g sum_c w_c(g) K_c,    w_c = 1 / (1 + 2 g / l_c),
+    A(k_s, k_g, g) = sum_e c_e K_e,    c_e = k_s (solid) or k_g / (1 + 2 g / l_e) (gas),
 
-and the element's own weight 1 / (1 + 2 g / l_e) is interpolated linearly in s = ln l between
-its classes. w is a logistic function of s - ln 2g, whose second derivative is at most 0.0962,
-so the interpolation error is at most 0.0962 h^2 / 8 with h = ln(class_ratio): 6e-4 of k_g at
-the default ratio 1.25, for every element and every condition.
-
-All matrices live on one sparsity pattern (that of the whole mesh), so a condition costs one
-sparse matrix-vector product with the (pattern x classes) operator and no sparse additions.
+with K_e the P1 stiffness of element e. The sparsity pattern (every node pair that shares an
+element) and each element's 16 positions in it are found once per mesh; a condition then
+computes every K_e from its nodes and adds c_e K_e into the pattern (one compiled pass,
+serial, so the sums come in a fixed order: the same matrix to the last bit every time). Each
+element has its own exact weight: no pore-size classes, no interpolation.
 """
 
 import numpy as np
@@ -22,30 +18,14 @@ import scipy.sparse as sp
 from numba import njit
 
 
-def p1_stiffness(points: np.ndarray, tets: np.ndarray) -> np.ndarray:
-    """Element stiffness matrices of linear tetrahedra, (m, 4, 4): vol grad(phi_i) . grad(phi_j)
-    for nodes ``points`` (3 x n) and elements ``tets`` (4 x m), in the units of the points
-    (a conductivity of 1)."""
-    X = np.moveaxis(points[:, tets], 2, 0)  # (m, 3, 4)
-    J = X[:, :, 1:] - X[:, :, :1]  # columns: edges from node 0
-    inv = np.linalg.inv(J)  # rows: gradients of the barycentric coordinates 1..3
-    G = np.empty((J.shape[0], 4, 3))
-    G[:, 1:, :] = inv
-    G[:, 0, :] = -inv.sum(axis=1)
-    vol = np.abs(np.linalg.det(J)) / 6.0
-    return vol[:, None, None] * (G @ G.transpose(0, 2, 1))
-
-
 class KnudsenOperator:
-    """Solid matrix and pore-size-class gas matrices of one mesh on a common pattern.
+    """The Knudsen model's system matrix of one mesh, for any (k_s, k_g, g).
 
     ``points`` (3 x n) and ``tets`` (4 x m) in D, ``solid`` (m,) marks solid tetrahedra,
     ``pore_size_D`` (number of gas elements,) the pore size of each gas tetrahedron in the
-    order they appear in ``tets``.
+    order they appear in ``tets``. Memory: the pattern (12 bytes per entry) and 64 bytes per
+    element.
     """
-
-    #: Elements processed at a time while assembling (memory: about 1 kB each).
-    chunk = 500_000
 
     def __init__(
         self,
@@ -53,65 +33,74 @@ class KnudsenOperator:
         tets: np.ndarray,
         solid: np.ndarray,
         pore_size_D: np.ndarray,
-        class_ratio: float = 1.25,
     ) -> None:
         n = points.shape[1]
         gas = np.nonzero(~solid)[0]
         pore = np.asarray(pore_size_D, float)
         if pore.shape != gas.shape:
             raise ValueError(f"pore_size_D has {pore.size} values for {gas.size} gas elements")
-        # pores thinner than 1e-9 D conduct nothing at any pressure worth solving
-        s = np.log(np.clip(pore, 1e-9, 1e6))  # no spheres around: no reduction
-        self.h = float(np.log(class_ratio))
-        s0 = float(s.min()) if s.size else 0.0
-        pos = (s - s0) / self.h
-        lower = np.floor(pos).astype(np.int64)
-        frac = pos - lower
-        n_classes = int(lower.max()) + 2 if s.size else 1
-        self.class_pore_size_D = np.exp(s0 + self.h * np.arange(n_classes))
-        # common pattern: every node pair that shares an element (compiled: the sparse-matrix
-        # route made 16 index pairs per element and took 4x the time and most of the memory)
-        self.indptr, self.indices = _node_pattern(np.ascontiguousarray(tets, np.int64), n)
+        self.points = np.ascontiguousarray(points, float)
+        self.tets = np.ascontiguousarray(tets, np.int64)
+        self.solid = np.asarray(solid, bool)
+        # pores thinner than 1e-9 D conduct nothing at any pressure worth solving; no spheres
+        # around (an infinite pore) means no reduction
+        self.gas = gas
+        self.gas_pore_size_D = np.clip(pore, 1e-9, np.inf)
+        self.indptr, self.indices = _node_pattern(self.tets, n)
+        self.slots = _slots(self.tets, self.indptr, self.indices)
         self.n = n
-        nnz = self.indices.size
-        self.solid_data = np.zeros(nnz)
-        blocks = []
-        for start in range(0, tets.shape[1], self.chunk):
-            el = np.arange(start, min(start + self.chunk, tets.shape[1]))
-            t = tets[:, el]
-            local = p1_stiffness(points, t).reshape(len(el), 16)
-            slot = _slots(np.ascontiguousarray(t, np.int64), self.indptr, self.indices)
-            is_solid = solid[el]
-            if is_solid.any():
-                self.solid_data += np.bincount(
-                    slot[is_solid].ravel(), weights=local[is_solid].ravel(), minlength=nnz
-                )
-            g_el = ~is_solid
-            if g_el.any():
-                gi = np.searchsorted(gas, el[g_el])  # positions among the gas elements
-                lo, f = lower[gi], frac[gi]
-                sl, loc = slot[g_el], local[g_el]
-                r = np.concatenate([sl.ravel(), sl.ravel()])
-                c = np.concatenate([np.repeat(lo, 16), np.repeat(lo + 1, 16)])
-                v = np.concatenate([(loc * (1 - f)[:, None]).ravel(), (loc * f[:, None]).ravel()])
-                blocks.append(sp.csr_matrix((v, (r, c)), shape=(nnz, n_classes)))
-        self.gas_classes = sum(blocks[1:], blocks[0]) if blocks else sp.csr_matrix((nnz, 1))
         self.n_gas_elements = int(gas.size)
 
-    @property
-    def n_classes(self) -> int:
-        return int(self.class_pore_size_D.size)
-
-    def class_weights(self, jump_distance_D: float) -> np.ndarray:
-        """w_c = 1 / (1 + 2 g / l_c) for the jump distance g (in D)."""
-        return self.class_pore_size_D / (self.class_pore_size_D + 2.0 * jump_distance_D)
+    def element_conductivities(self, k_s: float, k_g: float, jump_distance_D: float) -> np.ndarray:
+        """c_e of every element (W/m K): k_s in the solid, k_g / (1 + 2 g / l_e) in the gas."""
+        c = np.where(self.solid, k_s, 0.0)
+        if k_g != 0.0:
+            c[self.gas] = k_g / (1.0 + 2.0 * jump_distance_D / self.gas_pore_size_D)
+        return c
 
     def matrix(self, k_s: float, k_g: float, jump_distance_D: float) -> sp.csr_matrix:
-        """A = k_s K_s + k_g sum_c w_c K_c (W/m K; nondimensional lengths)."""
-        data = k_s * self.solid_data
-        if k_g != 0.0:
-            data = data + k_g * (self.gas_classes @ self.class_weights(jump_distance_D))
+        """A = sum_e c_e K_e (W/m K; nondimensional lengths). With k_g = 0 the gas entries
+        are explicit zeros on the common pattern."""
+        c = self.element_conductivities(k_s, k_g, jump_distance_D)
+        data = _weighted_stiffness(self.points, self.tets, self.slots, c, self.indices.size)
         return sp.csr_matrix((data, self.indices, self.indptr), shape=(self.n, self.n))
+
+
+@njit(cache=True)
+def _weighted_stiffness(
+    points: np.ndarray, tets: np.ndarray, slots: np.ndarray, c: np.ndarray, nnz: int
+) -> np.ndarray:
+    """Data of sum_e c_e K_e on the pattern: K_e = vol grad(phi_a) . grad(phi_b) of the linear
+    tetrahedron e (the gradients from the cross products of its edges)."""
+    data = np.zeros(nnz)
+    g = np.empty((4, 3))
+    x = np.empty((4, 3))
+    for e in range(tets.shape[1]):
+        if c[e] == 0.0:
+            continue
+        for k in range(4):
+            for d in range(3):
+                x[k, d] = points[d, tets[k, e]]
+        ax, ay, az = x[1, 0] - x[0, 0], x[1, 1] - x[0, 1], x[1, 2] - x[0, 2]
+        bx, by, bz = x[2, 0] - x[0, 0], x[2, 1] - x[0, 1], x[2, 2] - x[0, 2]
+        cx, cy, cz = x[3, 0] - x[0, 0], x[3, 1] - x[0, 1], x[3, 2] - x[0, 2]
+        # rows 1..3: (b x c, c x a, a x b) / det, the gradients of phi_1..phi_3
+        g[1, 0], g[1, 1], g[1, 2] = by * cz - bz * cy, bz * cx - bx * cz, bx * cy - by * cx
+        g[2, 0], g[2, 1], g[2, 2] = cy * az - cz * ay, cz * ax - cx * az, cx * ay - cy * ax
+        g[3, 0], g[3, 1], g[3, 2] = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+        det = ax * g[1, 0] + ay * g[1, 1] + az * g[1, 2]
+        for d in range(3):
+            g[1, d] /= det
+            g[2, d] /= det
+            g[3, d] /= det
+            g[0, d] = -(g[1, d] + g[2, d] + g[3, d])
+        w = c[e] * abs(det) / 6.0
+        for a in range(4):
+            for b in range(4):
+                data[slots[e, 4 * a + b]] += w * (
+                    g[a, 0] * g[b, 0] + g[a, 1] * g[b, 1] + g[a, 2] * g[b, 2]
+                )
+    return data
 
 
 @njit(cache=True)
@@ -160,9 +149,10 @@ def _node_pattern(tets: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
 
 @njit(cache=True)
 def _slots(tets: np.ndarray, indptr: np.ndarray, indices: np.ndarray) -> np.ndarray:
-    """(m, 16) positions in the pattern of the local pairs (a, b), row-major, of each element."""
+    """(m, 16) positions in the pattern of the local pairs (a, b), row-major, of each element
+    (32-bit: a pattern of up to 2^31 entries)."""
     m = tets.shape[1]
-    out = np.empty((m, 16), np.int64)
+    out = np.empty((m, 16), np.int32)
     for e in range(m):
         for a in range(4):
             row = tets[a, e]
