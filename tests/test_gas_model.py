@@ -177,6 +177,19 @@ def test_pore_size_between_two_spheres_is_the_gap():
     assert np.allclose(local_pore_size(pts, c, r), h)
 
 
+def test_pore_size_is_exact_for_spheres_of_any_sizes():
+    """The two nearest surfaces among all spheres, by brute force, for radii spread by a factor
+    9 (a large sphere beyond the nearest centres is often the nearest surface)."""
+    from particlebed.conduction.pore_size import local_pore_size
+
+    rng = np.random.default_rng(0)
+    c, r = rng.uniform(0, 6, (300, 3)), rng.uniform(0.1, 0.9, 300)
+    x = rng.uniform(0, 6, (5000, 3))
+    d = np.maximum(np.linalg.norm(x[:, None] - c[None], axis=2) - r, 0.0)
+    exact = np.sort(d, axis=1)[:, :2].sum(axis=1)
+    np.testing.assert_allclose(local_pore_size(x, c, r), exact, rtol=0, atol=1e-12)
+
+
 @pytest.fixture(scope="module")
 def sc_cell():
     """One simple-cubic cell of 330 um silica with JKR necks (quick mesh)."""

@@ -14,26 +14,37 @@ from scipy.spatial import cKDTree
 
 
 def local_pore_size(
-    points_D: np.ndarray, centres_D: np.ndarray, radii_D: np.ndarray, neighbours: int = 16
+    points_D: np.ndarray, centres_D: np.ndarray, radii_D: np.ndarray, neighbours: int = 4
 ) -> np.ndarray:
     """l(x) = d_1 + d_2 for each of ``points_D`` (n x 3), in the units of the inputs (D).
 
-    ``neighbours`` nearest centres are searched for the two nearest surfaces (enough for
-    monodisperse and moderately polydisperse beds: a surface nearer than these centres' would
-    need a sphere several times larger than its neighbours). Points inside a sphere (d < 0, only
-    round-off at the interface) count as on its surface.
+    The two nearest surfaces are looked for among the ``neighbours`` nearest centres, and the
+    search is widened (4x the centres) for every point where a sphere beyond them could still
+    be nearer: its surface is at least (distance to the last centre searched) - (largest
+    radius) away. So the result is exact for any mix of sizes; for equal spheres the nearest
+    surfaces are those of the nearest centres and the first search settles every point.
+    Points inside a sphere (d < 0, only round-off at the interface) count as on its surface.
     """
     pts = np.atleast_2d(np.asarray(points_D, float))
     c = np.asarray(centres_D, float)
     r = np.asarray(radii_D, float)
     if len(r) < 2:
         raise ValueError("the pore size needs at least two spheres")
-    k = min(neighbours, len(r))
     tree = cKDTree(c)
-    dist, idx = tree.query(pts, k=k)
-    surf = np.maximum(dist - r[idx], 0.0)
-    two = np.partition(surf, 1, axis=1)[:, :2]
-    return two.sum(axis=1)
+    out = np.empty(len(pts))
+    todo = np.arange(len(pts))
+    k = min(max(neighbours, 2), len(r))
+    while todo.size:
+        dist, idx = tree.query(pts[todo], k=k)
+        surf = np.maximum(dist - r[idx], 0.0)
+        two = np.partition(surf, 1, axis=1)[:, :2]
+        out[todo] = two.sum(axis=1)
+        if k == len(r):
+            break
+        unsure = two[:, 1] > dist[:, -1] - r.max()
+        todo = todo[unsure]
+        k = min(4 * k, len(r))
+    return out
 
 
 def element_pore_size(

@@ -451,37 +451,65 @@ def cap_couplings(mesh: CubeMesh, neck: bool = False) -> list[sp.csr_matrix]:
 
 def cap_coupling_pair(mesh: CubeMesh) -> tuple[list[sp.csr_matrix], list[sp.csr_matrix]]:
     """:func:`cap_couplings` without and with ``neck``, from one evaluation of the mortar
-    terms (the two differ only in the links' weights)."""
+    terms (the two differ only in the links' weights).
+
+    Every quadrature point q of every cap (on both caps of a link, half the weight each) gives
+    one row of B: +phi_src(x_q) on its own triangle's nodes, -phi_dst(x_q + s) on those of the
+    opposite cap's triangle it falls in; then C = B^T diag(w) B per contact class, a sum of
+    squares (positive semidefinite whatever the quadrature). All points are located at once."""
     if mesh.links is None or mesh.links.size == 0:
         return [], []
     n = mesh.points.shape[1]
-    tris = {
-        int(c): mesh.cap_triangles[:, mesh.cap_of_triangle == c]
-        for c in np.unique(mesh.cap_of_triangle)
-    }
-    per_class: list[list] = [[] for _ in mesh.contact_classes]
+    order = np.argsort(mesh.cap_of_triangle, kind="stable")
+    caps_sorted = mesh.cap_of_triangle[order]
+    bounds = np.searchsorted(caps_sorted, np.arange(int(caps_sorted.max()) + 2))
     nw = mesh.link_neck_weight
     neck_weights = np.ones(len(mesh.links)) if nw is None else np.asarray(nw, float)
+    src_tris, dst_cap, shifts, weights, classes, necks = [], [], [], [], [], []
     for (ca, cb), cls, w, wn, shift in zip(
         mesh.links, mesh.link_class, mesh.link_weight, neck_weights, mesh.link_shift, strict=True
     ):
-        ta, tb = tris.get(int(ca)), tris.get(int(cb))
-        if ta is None or tb is None or w == 0.0:
+        ca, cb = int(ca), int(cb)
+        if w == 0.0 or max(ca, cb) + 1 >= bounds.size:
             continue
-        for src, dst, s in ((ta, tb, shift), (tb, ta, -shift)):
-            per_class[cls].append((*_mortar_terms(mesh.points, src, dst, s, 0.5 * w), wn))
+        ta, tb = order[bounds[ca] : bounds[ca + 1]], order[bounds[cb] : bounds[cb + 1]]
+        if ta.size == 0 or tb.size == 0:
+            continue
+        for src, dst, s in ((ta, cb, shift), (tb, ca, -np.asarray(shift))):
+            src_tris.append(src)
+            dst_cap.append(np.full(src.size, dst))
+            shifts.append(np.tile(np.asarray(s, float), (src.size, 1)))
+            weights.append(np.full(src.size, 0.5 * w))
+            classes.append(np.full(src.size, int(cls)))
+            necks.append(np.full(src.size, float(wn)))
+    if not src_tris:
+        zeros = [sp.csr_matrix((n, n)) for _ in mesh.contact_classes]
+        return zeros, [z.copy() for z in zeros]
+    tri = np.concatenate(src_tris)
+    B, wq = _mortar_rows(
+        mesh.points,
+        mesh.cap_triangles,
+        mesh.cap_of_triangle,
+        tri,
+        np.concatenate(dst_cap),
+        np.concatenate(shifts),
+        np.concatenate(weights),
+    )
+    q_class = np.repeat(np.concatenate(classes), len(_QW))
+    q_neck = np.repeat(np.concatenate(necks), len(_QW))
     out: tuple[list, list] = ([], [])
-    for terms in per_class:
-        if not terms:
+    for c in range(len(mesh.contact_classes)):
+        rows = np.nonzero(q_class == c)[0]
+        if rows.size == 0:
             out[0].append(sp.csr_matrix((n, n)))
             out[1].append(sp.csr_matrix((n, n)))
             continue
-        rows = np.concatenate([t[0] for t in terms])
-        cols = np.concatenate([t[1] for t in terms])
-        vals = np.concatenate([t[2] for t in terms])
-        scale = np.concatenate([np.full(t[2].size, t[3]) for t in terms])
-        out[0].append(sp.csr_matrix((vals, (rows, cols)), shape=(n, n)))
-        out[1].append(sp.csr_matrix((vals * scale, (rows, cols)), shape=(n, n)))
+        Bc = B[rows]
+        BcT = Bc.T.tocsr()
+        for k, scale in ((0, 1.0), (1, q_neck[rows])):
+            C = (BcT @ sp.diags(wq[rows] * scale) @ Bc).tocsr()
+            C.sort_indices()
+            out[k].append(C)
     return out
 
 
@@ -494,43 +522,57 @@ _QP = np.array(
 _QW = np.array([0.223381589678011] * 3 + [0.109951743655322] * 3)
 
 
-def _mortar_terms(points, src, dst, shift, weight):
-    """COO entries of weight x sum_q w_q (phi_src(x_q) u - phi_dst(x_q + shift) u)^2 over
-    quadrature points x_q of the ``src`` triangles (3 x t node indices; ``dst`` likewise)."""
+def _mortar_rows(points, cap_tris, cap_of_tri, src, dst_cap, shift, weight, chunk=200_000):
+    """B (rows: the quadrature points of the cap triangles ``src``, indices into the columns of
+    ``cap_tris``; columns: mesh nodes) and the points' weights w_q = quadrature weight x area x
+    ``weight`` of their triangle. Row q holds phi_src(x_q) and -phi_dst(x_q + shift) on the
+    triangle of cap ``dst_cap`` that x_q + shift falls in: found among the 8 triangles of that
+    cap with the nearest centroids (one k-d tree over all caps' centroids, the cap's number as
+    a fourth coordinate far larger than the cube, so neighbours never come from another cap),
+    the one with the largest smallest barycentric coordinate (a point that falls just outside,
+    where a cube face cuts the two caps a little differently, takes the nearest triangle)."""
     from scipy.spatial import cKDTree
 
     P = points
-    a, b, c = (P[:, src[k]] for k in range(3))
-    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a, axis=0), axis=0)
-    xq = np.einsum("qk,kdt->tqd", _QP, np.stack([a, b, c])).reshape(-1, 3) + shift
-    wq = (area[:, None] * _QW[None, :]).ravel() * weight
-    nodes_src = np.repeat(src.T, len(_QW), axis=0)  # (t*q, 3)
-    phi_src = np.tile(_QP, (src.shape[1], 1))
-    # locate in dst: barycentric coordinates in the plane of each candidate triangle
-    da, db, dc = (P[:, dst[k]].T for k in range(3))
-    tree = cKDTree((da + db + dc) / 3)
-    k = min(8, dst.shape[1])
-    _, cand = tree.query(xq, k=k)
-    cand = cand.reshape(len(xq), k)
-    e1, e2 = db[cand] - da[cand], dc[cand] - da[cand]
-    rel = xq[:, None, :] - da[cand]
-    d11, d12, d22 = (e1 * e1).sum(-1), (e1 * e2).sum(-1), (e2 * e2).sum(-1)
-    r1, r2 = (rel * e1).sum(-1), (rel * e2).sum(-1)
-    det = d11 * d22 - d12**2
-    l1 = (d22 * r1 - d12 * r2) / det
-    l2 = (d11 * r2 - d12 * r1) / det
-    bary = np.stack([1 - l1 - l2, l1, l2], axis=-1)
-    best = np.argmax(bary.min(axis=-1), axis=1)
-    pick = np.arange(len(xq))
-    lam = np.clip(bary[pick, best], 0.0, None)
-    lam /= lam.sum(axis=1, keepdims=True)
-    nodes_dst = dst.T[cand[pick, best]]
-    nodes = np.hstack([nodes_src, nodes_dst])  # (Q, 6)
-    phi = np.hstack([phi_src, -lam])
-    rows = np.repeat(nodes, 6, axis=1).ravel()
-    cols = np.tile(nodes, (1, 6)).ravel()
-    vals = (wq[:, None, None] * phi[:, :, None] * phi[:, None, :]).reshape(len(xq), 36).ravel()
-    return rows, cols, vals
+    nq = len(_QW)
+    a, b, c = (P[:, cap_tris[k]].T for k in range(3))  # (T, 3) each
+    far = 10.0 * (np.abs(P).max() + 1.0)
+    tree = cKDTree(np.column_stack([(a + b + c) / 3.0, far * cap_of_tri]))
+    k = min(8, cap_tris.shape[1])
+    sa, sb, sc = a[src], b[src], c[src]
+    area = 0.5 * np.linalg.norm(np.cross(sb - sa, sc - sa), axis=1)
+    xq = (
+        np.einsum("qk,tkd->tqd", _QP, np.stack([sa, sb, sc], axis=1)) + shift[:, None, :]
+    ).reshape(-1, 3)
+    wq = (area[:, None] * _QW[None, :] * weight[:, None]).ravel()
+    dq = np.repeat(dst_cap, nq)
+    nodes = np.empty((xq.shape[0], 6), np.int64)
+    phi = np.empty((xq.shape[0], 6))
+    nodes[:, :3] = np.repeat(cap_tris[:, src].T, nq, axis=0)
+    phi[:, :3] = np.tile(_QP, (src.size, 1))
+    for lo in range(0, xq.shape[0], chunk):
+        sl = slice(lo, min(lo + chunk, xq.shape[0]))
+        x, d = xq[sl], dq[sl]
+        _, cand = tree.query(np.column_stack([x, far * d]), k=k)
+        cand = cand.reshape(len(x), k)
+        e1, e2 = b[cand] - a[cand], c[cand] - a[cand]
+        rel = x[:, None, :] - a[cand]
+        d11, d12, d22 = (e1 * e1).sum(-1), (e1 * e2).sum(-1), (e2 * e2).sum(-1)
+        r1, r2 = (rel * e1).sum(-1), (rel * e2).sum(-1)
+        det = d11 * d22 - d12**2
+        l1 = (d22 * r1 - d12 * r2) / det
+        l2 = (d11 * r2 - d12 * r1) / det
+        score = np.minimum(np.minimum(1 - l1 - l2, l1), l2)
+        score[cap_of_tri[cand] != d[:, None]] = -np.inf  # a cap of fewer than k triangles
+        best = np.argmax(score, axis=1)
+        pick = np.arange(len(x))
+        lam = np.clip(np.stack([1 - l1 - l2, l1, l2], axis=-1)[pick, best], 0.0, None)
+        lam /= lam.sum(axis=1, keepdims=True)
+        nodes[sl, 3:] = cap_tris[:, cand[pick, best]].T
+        phi[sl, 3:] = -lam
+    rows = np.repeat(np.arange(xq.shape[0]), 6)
+    B = sp.csr_matrix((phi.ravel(), (rows, nodes.ravel())), shape=(xq.shape[0], P.shape[1]))
+    return B, wq
 
 
 def solid_pieces(mesh: CubeMesh) -> np.ndarray:
