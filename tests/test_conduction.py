@@ -21,7 +21,7 @@ def layered():
 def test_slab_with_interface_resistance(layered, rk):
     """Two layers in series with a contact resistance: k = H / (h_s/k_s + R + h_g/k_g)."""
     ks, kg = 3.0, 0.2
-    s = layered.solve(ks, kg, rk)
+    s = layered.solve(ks, kg, rk, rtol=1e-11)
     assert s.k_W_mK == pytest.approx(1.0 / (0.4 / ks + (rk or 0.0) + 0.6 / kg), rel=1e-9)
     assert s.flux_imbalance < 1e-8
 

@@ -37,8 +37,8 @@ NUMERICS = {
     # 4: the element size is one compiled function with exact distances to the rims
     # (conduction/sizing.py), not gmsh fields that sample the rim curves
     "mesh": 4,
-    # 2: CG balanced with the solid pieces' coarse space (k within ~1e-7 of before: CG's
-    # stopping point moved)
+    # 2: every gas element at its own Knudsen weight (no pore-size classes: k_sg -5e-4..+3e-4),
+    # CG balanced with the solid pieces' coarse space, single-precision AMG, rtol 1e-7
     "case": 2,
     # the DEM bed's thermal network in a study (particlebed.network; study.network_case_key):
     # raise it with any change of the network's physics or solver that alters its numbers

@@ -136,14 +136,18 @@ class ConductionProblem:
         from scipy.sparse.linalg import cg
         from threadpoolctl import threadpool_limits
 
-        stored = [h for h in self._amg.get(key, []) if h[0] == Aff.shape[0]]
+        # a single-precision hierarchy serves CG down to 1e-9 (below, CG stalls on its
+        # round-off: a slab at rtol 1e-12 did not converge); the size marks the precision too
+        single = rtol >= 1e-9
+        size = (Aff.shape[0], single)
+        stored = [h for h in self._amg.get(key, []) if h[0] == size]
         near = [h for h in stored if np.all(np.abs(h[3] - coeffs) < self.reuse_within)]
         entry = min(near, key=lambda h: np.abs(h[3] - coeffs).sum()) if near else None
         with threadpool_limits(limits=self.blas_threads, user_api="blas"):
             for _attempt in (0, 1):
                 if entry is None:
                     build = PRECONDITIONERS[self.preconditioner]
-                    entry = (Aff.shape[0], build(Aff), None, coeffs)
+                    entry = (size, build(Aff, single), None, coeffs)
                 it = 0
 
                 def count(_):
@@ -354,7 +358,7 @@ class ConductionProblem:
         k_s: float,
         k_g: float,
         kapitza_resistance_m2K_W: float | None = None,
-        rtol: float = 1e-8,
+        rtol: float = 1e-7,
         key: str = "default",
         jump_distance_m: float | None = None,
     ) -> ConductionSolution:
@@ -363,9 +367,9 @@ class ConductionProblem:
         With ``jump_distance_m`` (g, m) the Knudsen gas model is solved instead: no interface
         resistance, every gas element at k_g / (1 + 2 g / l) (``kapitza_resistance_m2K_W`` is
         then only recorded). ``k_g = 0`` drops the gas entirely (solid-only problem, true
-        vacuum). ``rtol`` is CG's relative residual: 1e-8 moved k_sg by at most 2e-7 against
-        1e-10 over the paper's grid on a DEM cube (BENCHMARKS.md), far below the
-        discretisation error (~1 %).
+        vacuum). ``rtol`` is CG's relative residual: 1e-7 moved k_sg by at most 1.2e-6 against
+        1e-8 over seven conditions of the paper's grid on the 4 D cube of the 330 um paper bed
+        (BENCHMARKS.md), far below the discretisation error (0.5-1 %).
         """
         t0 = time.perf_counter()
         D = self.mesh.diameter_m
@@ -624,31 +628,44 @@ def _with_coarse_space(A: sp.csr_matrix, M, Z: sp.csr_matrix, mode: str):
     return LinearOperator(A.shape, matvec=apply, dtype=float)
 
 
-def classical_amg(A: sp.csr_matrix):
+def classical_amg(A: sp.csr_matrix, single_precision: bool = True):
     """Classical (Ruge-Stueben) AMG V-cycle for the SPD matrix ``A``: strength threshold 0.5,
     one forward Gauss-Seidel sweep before the coarse correction and one backward after (so the
     cycle is symmetric, as CG needs). Over the paper's grid on a 330 um DEM cube it took half
-    the time of smoothed aggregation (BENCHMARKS.md)."""
-    import pyamg
+    the time of smoothed aggregation (BENCHMARKS.md).
 
+    With ``single_precision`` the hierarchy is in single precision (CG, its residuals and the
+    coarse space stay double): enough for CG to a relative residual of 1e-9, and the cycle,
+    bound by memory traffic, costs 20 % less per CG iteration on the 4 D cube of the 330 um
+    paper bed (0.39 -> 0.32 s) with the same iterations and half the hierarchy's memory."""
+    import pyamg
+    from scipy.sparse.linalg import LinearOperator
+
+    dtype = np.float32 if single_precision else np.float64
     ml = pyamg.ruge_stuben_solver(
-        A,
+        A.astype(dtype),
         strength=("classical", {"theta": 0.5}),
         presmoother=("gauss_seidel", {"sweep": "forward"}),
         postsmoother=("gauss_seidel", {"sweep": "backward"}),
         max_coarse=500,
     )
-    return ml.aspreconditioner(cycle="V")
+    cycle = ml.aspreconditioner(cycle="V")
+
+    def apply(r):
+        return np.asarray(cycle @ r.astype(dtype), dtype=float)
+
+    return LinearOperator(A.shape, matvec=apply, dtype=float)
 
 
-def smoothed_aggregation_amg(A: sp.csr_matrix):
-    """pyamg's smoothed aggregation with its defaults (symmetric Gauss-Seidel): the solver's
-    first preconditioner, kept for comparison."""
+def smoothed_aggregation_amg(A: sp.csr_matrix, single_precision: bool = False):  # noqa: ARG001
+    """pyamg's smoothed aggregation with its defaults (symmetric Gauss-Seidel), in double
+    precision: the solver's first preconditioner, kept for comparison."""
     import pyamg
 
     ml = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=500)
     return ml.aspreconditioner(cycle="V")
 
 
-#: CG preconditioners by name: each maps an SPD csr matrix to something CG can apply.
+#: CG preconditioners by name: each maps an SPD csr matrix (and whether single precision will
+#: do) to something CG can apply.
 PRECONDITIONERS = {"classical": classical_amg, "smoothed_aggregation": smoothed_aggregation_amg}

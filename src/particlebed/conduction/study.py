@@ -88,7 +88,7 @@ def cube_conductivity(
     progress=None,
     on_case=None,
     conditions: list[tuple[float, float]] | None = None,
-    rtol: float = 1e-8,
+    rtol: float = 1e-7,
     gas_model: str = DEFAULT_GAS_MODEL,
 ) -> tuple[ConductivityResult, ConductionProblem]:
     """Mesh once, then solve every (T, P) and the vacuum case per T.
