@@ -23,8 +23,8 @@ class KnudsenOperator:
 
     ``points`` (3 x n) and ``tets`` (4 x m) in D, ``solid`` (m,) marks solid tetrahedra,
     ``pore_size_D`` (number of gas elements,) the pore size of each gas tetrahedron in the
-    order they appear in ``tets``. Memory: the pattern (12 bytes per entry) and 64 bytes per
-    element.
+    order they appear in ``tets``. Memory: the pattern (4 bytes per entry) and 80 bytes per
+    element (its nodes and its 16 positions in the pattern).
     """
 
     def __init__(
@@ -40,13 +40,14 @@ class KnudsenOperator:
         if pore.shape != gas.shape:
             raise ValueError(f"pore_size_D has {pore.size} values for {gas.size} gas elements")
         self.points = np.ascontiguousarray(points, float)
-        self.tets = np.ascontiguousarray(tets, np.int64)
+        self.tets = np.ascontiguousarray(tets, np.int32)
         self.solid = np.asarray(solid, bool)
         # pores thinner than 1e-9 D conduct nothing at any pressure worth solving; no spheres
         # around (an infinite pore) means no reduction
         self.gas = gas
         self.gas_pore_size_D = np.clip(pore, 1e-9, np.inf)
-        self.indptr, self.indices = _node_pattern(self.tets, n)
+        self.indptr, indices = _node_pattern(np.ascontiguousarray(tets, np.int64), n)
+        self.indices = indices.astype(np.int32)  # memory: nodes < 2^31
         self.slots = _slots(self.tets, self.indptr, self.indices)
         self.n = n
         self.n_gas_elements = int(gas.size)

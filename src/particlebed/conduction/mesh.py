@@ -280,12 +280,26 @@ def _build_mesh_once(geometry, res, threads, verbose) -> CubeMesh:
                 subgrid["cap_triangles"] = new[subgrid["cap_triangles"]]
     finally:
         gmsh.model.remove()
+        _return_freed_memory()
     timings = {
         "geometry": t_geo - t0,
         "mesh": t_mesh - t_geo,
         "extract": time.perf_counter() - t_mesh,
     }
     return _finish(pts, tets, solid, interface, L, g.diameter_m, timings, **subgrid)
+
+
+def _return_freed_memory() -> None:
+    """Hand what gmsh freed back to the operating system. gmsh frees its model in many small
+    blocks, which glibc keeps for later small allocations; the solver's arrays are large (taken
+    from the system directly), so without this the process held gmsh's peak beside the
+    solver's (on a 2 D cube 190 of 448 MB came back). Only where glibc is the C library."""
+    import ctypes
+
+    try:
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):
+        pass
 
 
 #: The contact models of :class:`MeshResolution` (``--contacts``).

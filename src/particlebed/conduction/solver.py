@@ -173,6 +173,12 @@ class ConductionProblem:
         self._amg[key] = stored
         return x, it
 
+    def forget(self, key: str) -> None:
+        """Drop the AMG hierarchies and earlier solutions of ``key`` (memory: a hierarchy is
+        about the size of the matrix), e.g. after a solve that is not repeated."""
+        self._amg.pop(key, None)
+        self._snapshots.pop(key, None)
+
     def _piece_basis(self, free: np.ndarray) -> sp.csr_matrix:
         """Indicator columns of the solid pieces on the free nodes (free x pieces)."""
         if not hasattr(self, "_pieces"):
@@ -407,8 +413,10 @@ class ConductionProblem:
         fixed[bottom] = True
         fixed[top] = True
         free = active & ~fixed & (A.diagonal() != 0.0)  # nodes of no element drop out
-        Aff = A[free][:, free].tocsr()
-        rhs = -(A[free][:, fixed] @ u[fixed])
+        A_free = A[free]
+        Aff = A_free[:, free].tocsr()
+        rhs = -(A_free @ np.where(fixed, u, 0.0))
+        del A_free
         it = 0
         if free.any():
             x0 = self._initial_guess(Aff, rhs, key)

@@ -138,6 +138,7 @@ def cube_conductivity(
             first = unit_solid is None
             if first:
                 unit_solid = problem.solve(1.0, 0.0, None, rtol=rtol, key="vacuum")
+                problem.forget("vacuum")  # solved once: its hierarchy only takes memory
             vac = replace(  # its iterations and time count once, in the first condition
                 unit_solid,
                 k_W_mK=ks * unit_solid.k_W_mK,
