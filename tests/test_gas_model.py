@@ -236,3 +236,32 @@ def test_continuum_limit_matches_the_jump_model(sc_cell):
     _, _, j = _gas_part(problem, mat, 101325.0, "jump")
     assert k.k_W_mK == pytest.approx(j.k_W_mK, rel=0.01)
     assert k.flux_imbalance < 1e-3
+
+
+def test_written_heat_flux_is_continuous_through_a_rarefied_gap(tmp_path):
+    """Solid | gas | solid in series with the Knudsen model at g = delta: the VTU's heat flux
+    (q = -k grad T with each element's own conductivity) is the same in the gas as in the solid
+    and equals k_sg dT / H. With the bulk k_g in the gas it would be (1 + 2 g / delta) = 3 times
+    too large there."""
+    import meshio
+
+    from particlebed.io.fields import write_temperature_vtu
+
+    mesh = sandwich_mesh((0.3, 0.2, 0.3))
+    delta, g = 0.2, 0.2
+    problem = ConductionProblem(mesh, pore_size_D=np.full(int((~mesh.solid).sum()), delta))
+    s = problem.solve(1.4, 0.026, None, rtol=1e-12, key="k", jump_distance_m=g * mesh.diameter_m)
+    path = write_temperature_vtu(
+        tmp_path / "t.vtu",
+        mesh.points,
+        mesh.tets,
+        problem.last_temperature,
+        problem.last_element_conductivities(),
+        mesh.solid,
+        mesh.diameter_m,
+    )
+    qz = meshio.read(path).cell_data["heat_flux_W_m2"][0][:, 2]
+    # the solver's k is Q / (H dT) for a cube of side H; this slab is 1 x 1 x H (in D), so
+    # q = Q / 1 = k H dT per D; heat flows down, -z
+    expected = -s.k_W_mK * mesh.edge_D / mesh.diameter_m
+    np.testing.assert_allclose(qz, expected, rtol=1e-6)

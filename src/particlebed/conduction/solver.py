@@ -173,6 +173,15 @@ class ConductionProblem:
         self._amg[key] = stored
         return x, it
 
+    def last_element_conductivities(self) -> np.ndarray:
+        """The conductivity (W/m K) of every tetrahedron in the last solve: k_s in the solid;
+        in the gas k_g / (1 + 2 g / l_e) with the Knudsen model, the bulk k_g with the jump
+        model (whose rarefaction sits on the interfaces), 0 in a solid-only solve."""
+        k_s, k_g, g_D = self._last_coefficients
+        if g_D is not None:
+            return self.knudsen.element_conductivities(k_s, k_g, g_D)
+        return np.where(self.mesh.solid, k_s, k_g)
+
     def forget(self, key: str) -> None:
         """Drop the AMG hierarchies and earlier solutions of ``key`` (memory: a hierarchy is
         about the size of the matrix), e.g. after a solve that is not repeated."""
@@ -436,6 +445,7 @@ class ConductionProblem:
         scale = max(abs(q_top), abs(q_bottom), 1e-6 * max(k_s, k_g) * H)
         imbalance = abs(q_top - q_bottom) / scale
         self.last_temperature = u
+        self._last_coefficients = (k_s, k_g, g_D if knudsen else None)
         return ConductionSolution(
             k_W_mK=k,
             flux_top=q_top,

@@ -6,6 +6,9 @@ import numpy as np
 
 from particlebed.io.atomic import atomic_path
 
+#: elements whose heat flux is computed at a time (memory: about 1 kB each)
+_CHUNK = 250_000
+
 
 def write_temperature_vtu(
     path: str | Path,
@@ -25,12 +28,15 @@ def write_temperature_vtu(
     import meshio
 
     x = points_D.T * diameter_m
-    a, b, c, d = (x[tets[k]] for k in range(4))
-    # gradient of the P1 interpolant: solve J^T grad = dT for each element
-    J = np.stack([b - a, c - a, d - a], axis=1)  # (m, 3, 3) rows are edge vectors
-    dT = np.stack([temperature[tets[k]] - temperature[tets[0]] for k in (1, 2, 3)], axis=1)
-    grad = np.linalg.solve(J, dT[..., None])[..., 0]
-    flux = -conductivity_W_mK[:, None] * grad
+    flux = np.empty((tets.shape[1], 3))
+    for lo in range(0, tets.shape[1], _CHUNK):  # in chunks: (m, 3, 3) arrays of a whole
+        t = tets[:, lo : lo + _CHUNK]  # 4 D cube took GBs
+        a, b, c, d = (x[t[k]] for k in range(4))
+        # gradient of the P1 interpolant: solve J^T grad = dT for each element
+        J = np.stack([b - a, c - a, d - a], axis=1)  # (m, 3, 3) rows are edge vectors
+        dT = np.stack([temperature[t[k]] - temperature[t[0]] for k in (1, 2, 3)], axis=1)
+        grad = np.linalg.solve(J, dT[..., None])[..., 0]
+        flux[lo : lo + _CHUNK] = -conductivity_W_mK[lo : lo + _CHUNK, None] * grad
     mesh = meshio.Mesh(
         x,
         [("tetra", tets.T.astype(np.int64))],

@@ -86,7 +86,7 @@ def write_cube_fields(out_dir: str | Path, solution) -> dict[str, Path]:
         pts = problem.points_with_duplicates
         tets = problem.tets_with_duplicates
     c = result.cases[-1]
-    k = np.where(mesh.solid, c.solid_conductivity_W_mK, c.gas_conductivity_W_mK)
+    k = problem.last_element_conductivities()  # the Knudsen model's own k in every gas element
     t0 = 0.0 if np.isnan(c.temperature_K) else c.temperature_K
     vtu = write_temperature_vtu(
         out / "temperature.vtu", pts, tets, u, k, mesh.solid, mesh.diameter_m, t0
