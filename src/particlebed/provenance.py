@@ -38,7 +38,7 @@ NUMERICS = {
     # (conduction/sizing.py), not gmsh fields that sample the rim curves
     "mesh": 4,
     # 2: every gas element at its own Knudsen weight (no pore-size classes: k_sg -5e-4..+3e-4),
-    # CG balanced with the solid pieces' coarse space, single-precision AMG, rtol 1e-7
+    # CG balanced with the solid pieces' coarse space, rtol 1e-7
     "case": 2,
     # the DEM bed's thermal network in a study (particlebed.network; study.network_case_key):
     # raise it with any change of the network's physics or solver that alters its numbers

@@ -105,6 +105,12 @@ class ConductionProblem:
     #: more CG iterations and saves a setup worth about 10, on the 4 D DEM cube of the 330 um
     #: paper bed, BENCHMARKS.md)
     reuse_within = 1.0
+    #: AMG hierarchy in single precision (CG stays double). Off: it saved 20 % per CG
+    #: iteration on the 4 D cube of the 330 um paper bed, but on the first 5 D quick cube of
+    #: that bed CG then took 87 iterations at 27 C, 20 Torr (26 in double) and did not converge
+    #: in 2000 at 760 Torr (19 in double): the single-precision coarse operators are not
+    #: reliably positive definite (BENCHMARKS.md)
+    single_precision_amg = False
     #: CG preconditioner, a key of :data:`PRECONDITIONERS`.
     preconditioner = "classical"
     #: BLAS threads during CG (None: leave BLAS as it is).
@@ -136,9 +142,10 @@ class ConductionProblem:
         from scipy.sparse.linalg import cg
         from threadpoolctl import threadpool_limits
 
-        # a single-precision hierarchy serves CG down to 1e-9 (below, CG stalls on its
-        # round-off: a slab at rtol 1e-12 did not converge); the size marks the precision too
-        single = rtol >= 1e-9
+        # a single-precision hierarchy, where asked for, serves CG down to 1e-9 only (below, CG
+        # stalls on its round-off: a slab at rtol 1e-12 did not converge); the size marks
+        # the precision too
+        single = self.single_precision_amg and rtol >= 1e-9
         size = (Aff.shape[0], single)
         stored = [h for h in self._amg.get(key, []) if h[0] == size]
         near = [h for h in stored if np.all(np.abs(h[3] - coeffs) < self.reuse_within)]
@@ -646,16 +653,17 @@ def _with_coarse_space(A: sp.csr_matrix, M, Z: sp.csr_matrix, mode: str):
     return LinearOperator(A.shape, matvec=apply, dtype=float)
 
 
-def classical_amg(A: sp.csr_matrix, single_precision: bool = True):
+def classical_amg(A: sp.csr_matrix, single_precision: bool = False):
     """Classical (Ruge-Stueben) AMG V-cycle for the SPD matrix ``A``: strength threshold 0.5,
     one forward Gauss-Seidel sweep before the coarse correction and one backward after (so the
     cycle is symmetric, as CG needs). Over the paper's grid on a 330 um DEM cube it took half
     the time of smoothed aggregation (BENCHMARKS.md).
 
     With ``single_precision`` the hierarchy is in single precision (CG, its residuals and the
-    coarse space stay double): enough for CG to a relative residual of 1e-9, and the cycle,
-    bound by memory traffic, costs 20 % less per CG iteration on the 4 D cube of the 330 um
-    paper bed (0.39 -> 0.32 s) with the same iterations and half the hierarchy's memory."""
+    coarse space stay double): the cycle, bound by memory traffic, costs 20 % less per CG
+    iteration on the 4 D cube of the 330 um paper bed (0.39 -> 0.32 s) with the same
+    iterations and half the hierarchy's memory, but it made CG fail on a 5 D cube of the same
+    bed (:attr:`ConductionProblem.single_precision_amg`), so it is off by default."""
     import pyamg
     from scipy.sparse.linalg import LinearOperator
 
