@@ -254,3 +254,16 @@ def test_a_failed_gmsh_mesh_is_tried_again_in_a_fixed_order(monkeypatch, capsys)
     monkeypatch.setattr(M, "_generate", lambda r: (_ for _ in ()).throw(Exception("no")))
     with pytest.raises(M.MeshError, match="could not mesh"):
         build_mesh(geom, res)
+
+
+def test_cg_that_does_not_converge_is_one_line_not_a_traceback(monkeypatch, capsys):
+    """A solve whose CG stops short of its tolerance ends the command with one line naming the
+    tolerance (exit 1, as a mesh that fails): it is not the user's input."""
+    import scipy.sparse.linalg
+
+    monkeypatch.setattr(scipy.sparse.linalg, "cg", lambda A, b, x0=None, **kw: (x0, 7))
+    argv = ["conductivity", "--structure", "sc", "-D", "1e-3", "--cube", "1", "--ks", "10"]
+    argv += ["--kg", "1", "--no-kapitza", "--resolution", "quick"]
+    assert main(argv) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "CG did not reach the relative residual" in err[0], err

@@ -71,3 +71,8 @@ def did_you_mean(name: object, choices: Iterable[str]) -> str:
 class MeshError(RuntimeError):
     """gmsh could not mesh a conduction cube with any setting it was tried with
     (:data:`particlebed.conduction.mesh.MESH_RETRIES`); the CLI prints it in one line, exit 1."""
+
+
+class SolverError(RuntimeError):
+    """CG did not reach its tolerance on a conduction cube (not the user's input); the CLI
+    prints it in one line, exit 1."""

@@ -5,7 +5,7 @@ import re
 import sys
 
 from particlebed import __version__
-from particlebed.errors import MeshError, ParameterError
+from particlebed.errors import MeshError, ParameterError, SolverError
 
 # Subcommand modules, each with add_parser(subparsers) and run(args) -> int.
 SUBCOMMANDS = ("props", "model", "pack", "conductivity", "network", "run", "thw", "calibrate")
@@ -70,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
     except ParameterError as exc:
         print(f"particlebed {name}: error: {exc}", file=sys.stderr)
         return 2
-    except MeshError as exc:  # not the user's input: exit 1, still one line
+    except (MeshError, SolverError) as exc:  # not the user's input: exit 1, still one line
         print(f"particlebed {name}: error: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:

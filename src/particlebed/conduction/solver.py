@@ -174,7 +174,12 @@ class ConductionProblem:
                 stored = [h for h in stored if h is not entry]  # no longer fits: rebuild
                 entry = None
         if info != 0:
-            raise RuntimeError(f"CG did not converge ({info}) after {it} iterations")
+            from particlebed.errors import SolverError
+
+            raise SolverError(
+                f"CG did not reach the relative residual {rtol:g} in {it} iterations "
+                f"({Aff.shape[0]} unknowns)"
+            )
         if entry[2] is None:
             stored = [*stored, (entry[0], entry[1], it, entry[3])][-self.max_hierarchies :]
         self._amg[key] = stored
