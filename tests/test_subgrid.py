@@ -172,7 +172,7 @@ def test_balancing_preconditioner_is_symmetric_and_exact_on_the_coarse_space():
     it inverts A on the span of Z exactly (P A Z y = Z y), whatever M is."""
     import scipy.sparse as sp
 
-    from particlebed.conduction.solver import _with_coarse_space
+    from particlebed.conduction.solver import _balanced
 
     rng = np.random.default_rng(3)
     n = 60
@@ -182,7 +182,7 @@ def test_balancing_preconditioner_is_symmetric_and_exact_on_the_coarse_space():
     keep = label >= 0
     Z = sp.csr_matrix((np.ones(keep.sum()), (np.nonzero(keep)[0], label[keep])), shape=(n, 5))
     Mdense = np.diag(rng.uniform(0.5, 2.0, n))
-    P = _with_coarse_space(A, sp.csr_matrix(Mdense), Z, "balancing")
+    P = _balanced(A, sp.csr_matrix(Mdense), Z)
     x, y = rng.normal(size=n), rng.normal(size=n)
     assert x @ (P @ y) == pytest.approx(y @ (P @ x), rel=1e-12)
     c = rng.normal(size=5)

@@ -86,6 +86,7 @@ class ConductionProblem:
         # (unit conductance per area); their h per condition from conduction/subgrid.py
         self._caps, self._caps_neck = cap_coupling_pair(mesh)
         self._inner: dict[int, tuple] = {}
+        self._pieces: np.ndarray | None = None  # solid_pieces of the mesh, on first use
         self.assembly_time_s = time.perf_counter() - t0
         # earlier solutions per key: their span gives the Galerkin initial guess of the next solve
         self._snapshots: dict[str, list[np.ndarray]] = {}
@@ -105,12 +106,6 @@ class ConductionProblem:
     #: more CG iterations and saves a setup worth about 10, on the 4 D DEM cube of the 330 um
     #: paper bed, BENCHMARKS.md)
     reuse_within = 1.0
-    #: AMG hierarchy in single precision (CG stays double). Off: it saved 20 % per CG
-    #: iteration on the 4 D cube of the 330 um paper bed, but on the first 5 D quick cube of
-    #: that bed CG then took 87 iterations at 27 C, 20 Torr (26 in double) and did not converge
-    #: in 2000 at 760 Torr (19 in double): the single-precision coarse operators are not
-    #: reliably positive definite (BENCHMARKS.md)
-    single_precision_amg = False
     #: CG preconditioner, a key of :data:`PRECONDITIONERS`.
     preconditioner = "classical"
     #: BLAS threads during CG (None: leave BLAS as it is).
@@ -118,8 +113,6 @@ class ConductionProblem:
     #: coarse space added to the AMG preconditioner: "solids" (one constant per connected
     #: piece of solid, :func:`solid_pieces`) or "none"
     coarse_space = "solids"
-    #: how the coarse space joins the AMG cycle: "balancing" or "additive"
-    coarse_mode = "balancing"
 
     def _cg(
         self,
@@ -142,19 +135,14 @@ class ConductionProblem:
         from scipy.sparse.linalg import cg
         from threadpoolctl import threadpool_limits
 
-        # a single-precision hierarchy, where asked for, serves CG down to 1e-9 only (below, CG
-        # stalls on its round-off: a slab at rtol 1e-12 did not converge); the size marks
-        # the precision too
-        single = self.single_precision_amg and rtol >= 1e-9
-        size = (Aff.shape[0], single)
-        stored = [h for h in self._amg.get(key, []) if h[0] == size]
+        stored = [h for h in self._amg.get(key, []) if h[0] == Aff.shape[0]]
         near = [h for h in stored if np.all(np.abs(h[3] - coeffs) < self.reuse_within)]
         entry = min(near, key=lambda h: np.abs(h[3] - coeffs).sum()) if near else None
         with threadpool_limits(limits=self.blas_threads, user_api="blas"):
             for _attempt in (0, 1):
                 if entry is None:
                     build = PRECONDITIONERS[self.preconditioner]
-                    entry = (size, build(Aff, single), None, coeffs)
+                    entry = (Aff.shape[0], build(Aff), None, coeffs)
                 it = 0
 
                 def count(_):
@@ -165,7 +153,7 @@ class ConductionProblem:
                 limit = 2 * entry[2] + 20 if reused else 2000
                 M = entry[1]
                 if self.coarse_space == "solids" and free is not None:
-                    M = _with_coarse_space(Aff, M, self._piece_basis(free), self.coarse_mode)
+                    M = _balanced(Aff, M, self._piece_basis(free))
                 x, info = cg(
                     Aff, rhs, x0=x0, rtol=rtol, atol=0.0, M=M, maxiter=limit, callback=count
                 )
@@ -202,7 +190,7 @@ class ConductionProblem:
 
     def _piece_basis(self, free: np.ndarray) -> sp.csr_matrix:
         """Indicator columns of the solid pieces on the free nodes (free x pieces)."""
-        if not hasattr(self, "_pieces"):
+        if self._pieces is None:
             self._pieces = solid_pieces(self.mesh)
         label = np.full(free.size, -1)
         label[: self._pieces.size] = self._pieces
@@ -626,11 +614,12 @@ def solid_pieces(mesh: CubeMesh) -> np.ndarray:
     return np.where(in_solid, label - (0 if in_solid.all() else 1), -1)
 
 
-def _with_coarse_space(A: sp.csr_matrix, M, Z: sp.csr_matrix, mode: str):
-    """The preconditioner M with the coarse space Z (n x c) added: Q = Z (Z^T A Z)^-1 Z^T;
-    "additive" M + Q, "balancing" (I - Q A) M (I - A Q) + Q (symmetric). A Z is formed once
-    (it has about one entry per row near a solid piece), so the balancing costs two sparse
-    products far cheaper than one with A per application."""
+def _balanced(A: sp.csr_matrix, M, Z: sp.csr_matrix):
+    """The preconditioner M balanced with the coarse space Z (n x c):
+    (I - QA) M (I - AQ) + Q with Q = Z (Z^T A Z)^-1 Z^T (symmetric). A Z is formed once (it has
+    about one entry per row near a solid piece), so the balancing costs two sparse products far
+    cheaper than one with A per application. (The additive M + Q took 28 instead of 15 CG
+    iterations on the solid-only problem of a 2 D cube, BENCHMARKS.md.)"""
     from scipy.linalg import LinAlgError, cho_factor, cho_solve
     from scipy.sparse.linalg import LinearOperator
 
@@ -644,59 +633,42 @@ def _with_coarse_space(A: sp.csr_matrix, M, Z: sp.csr_matrix, mode: str):
         return M
     ZT = Z.T.tocsr()
 
-    if mode == "additive":
-
-        def apply(r):
-            return M @ r + Z @ cho_solve(fac, ZT @ r)
-    else:
-
-        def apply(r):
-            y = cho_solve(fac, ZT @ r)
-            v = M @ (r - AZ @ y)
-            return v + Z @ (y - cho_solve(fac, ZTA @ v))
+    def apply(r):
+        y = cho_solve(fac, ZT @ r)
+        v = M @ (r - AZ @ y)
+        return v + Z @ (y - cho_solve(fac, ZTA @ v))
 
     return LinearOperator(A.shape, matvec=apply, dtype=float)
 
 
-def classical_amg(A: sp.csr_matrix, single_precision: bool = False):
+def classical_amg(A: sp.csr_matrix):
     """Classical (Ruge-Stueben) AMG V-cycle for the SPD matrix ``A``: strength threshold 0.5,
     one forward Gauss-Seidel sweep before the coarse correction and one backward after (so the
     cycle is symmetric, as CG needs). Over the paper's grid on a 330 um DEM cube it took half
-    the time of smoothed aggregation (BENCHMARKS.md).
-
-    With ``single_precision`` the hierarchy is in single precision (CG, its residuals and the
-    coarse space stay double): the cycle, bound by memory traffic, costs 20 % less per CG
-    iteration on the 4 D cube of the 330 um paper bed (0.39 -> 0.32 s) with the same
-    iterations and half the hierarchy's memory, but it made CG fail on a 5 D cube of the same
-    bed (:attr:`ConductionProblem.single_precision_amg`), so it is off by default."""
+    the time of smoothed aggregation (BENCHMARKS.md). In double precision: a single-precision
+    hierarchy saved 20 % per CG iteration on the 4 D cube of the 330 um paper bed, but on the
+    first 5 D quick cube of that bed CG then did not converge in 2000 iterations at 27 C,
+    760 Torr (19 in double; BENCHMARKS.md)."""
     import pyamg
-    from scipy.sparse.linalg import LinearOperator
 
-    dtype = np.float32 if single_precision else np.float64
     ml = pyamg.ruge_stuben_solver(
-        A.astype(dtype),
+        A,
         strength=("classical", {"theta": 0.5}),
         presmoother=("gauss_seidel", {"sweep": "forward"}),
         postsmoother=("gauss_seidel", {"sweep": "backward"}),
         max_coarse=500,
     )
-    cycle = ml.aspreconditioner(cycle="V")
-
-    def apply(r):
-        return np.asarray(cycle @ r.astype(dtype), dtype=float)
-
-    return LinearOperator(A.shape, matvec=apply, dtype=float)
+    return ml.aspreconditioner(cycle="V")
 
 
-def smoothed_aggregation_amg(A: sp.csr_matrix, single_precision: bool = False):  # noqa: ARG001
-    """pyamg's smoothed aggregation with its defaults (symmetric Gauss-Seidel), in double
-    precision: the solver's first preconditioner, kept for comparison."""
+def smoothed_aggregation_amg(A: sp.csr_matrix):
+    """pyamg's smoothed aggregation with its defaults (symmetric Gauss-Seidel): the solver's
+    first preconditioner, kept for comparison."""
     import pyamg
 
     ml = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=500)
     return ml.aspreconditioner(cycle="V")
 
 
-#: CG preconditioners by name: each maps an SPD csr matrix (and whether single precision will
-#: do) to something CG can apply.
+#: CG preconditioners by name: each maps an SPD csr matrix to something CG can apply.
 PRECONDITIONERS = {"classical": classical_amg, "smoothed_aggregation": smoothed_aggregation_amg}
