@@ -20,7 +20,7 @@ import numpy as np
 
 from particlebed.conduction import conductivity
 from particlebed.conduction.geometry import cube_centres
-from particlebed.errors import MeshError, ParameterError
+from particlebed.errors import MeshError, ParameterError, SolverError
 from particlebed.io.packing import read_csv
 from particlebed.units import parse_pressure, parse_temperature
 
@@ -71,8 +71,9 @@ def main() -> None:
                     centre_m=tuple(centre),
                     resolution=args.resolution,
                 )
-            except MeshError as exc:  # not averaged: said in the table
-                print(f"| {edge:g} | {c} | {where} | mesh failed: {exc} |", flush=True)
+            except (MeshError, SolverError) as exc:  # not averaged: said in the table
+                what = "mesh" if isinstance(exc, MeshError) else "solve"
+                print(f"| {edge:g} | {c} | {where} | {what} failed: {exc} |", flush=True)
                 continue
             dt = time.perf_counter() - t0
             ks.append(r.cases[0].k_s_W_mK)
@@ -94,6 +95,8 @@ def main() -> None:
                 }
             )
         ks, ksg = np.array(ks), np.array(ksg)
+        if len(ks) < 2:  # no spread from one cube (or none)
+            continue
         spread = " | ".join(
             f"{m:.4f} +- {s:.4f} ({100 * s / m:.1f} %)"
             for m, s in zip(ksg.mean(0), ksg.std(0, ddof=1), strict=True)

@@ -236,11 +236,11 @@ def test_a_failed_gmsh_mesh_is_tried_again_in_a_fixed_order(monkeypatch, capsys)
     calls = []
     generate = M._generate
 
-    def flaky(r):
+    def flaky(r, processes):
         calls.append(r.lc_integration_precision)
         if len(calls) == 1:
             raise Exception("HXT 3D mesh failed")
-        generate(r)
+        generate(r, processes)
 
     monkeypatch.setattr(M, "_generate", flaky)
     retried = build_mesh(geom, res)
@@ -251,7 +251,7 @@ def test_a_failed_gmsh_mesh_is_tried_again_in_a_fixed_order(monkeypatch, capsys)
     assert retried.n_elements == direct.n_elements
     np.testing.assert_array_equal(retried.tets, direct.tets)
 
-    monkeypatch.setattr(M, "_generate", lambda r: (_ for _ in ()).throw(Exception("no")))
+    monkeypatch.setattr(M, "_generate", lambda r, p: (_ for _ in ()).throw(Exception("no")))
     with pytest.raises(M.MeshError, match="could not mesh"):
         build_mesh(geom, res)
 

@@ -85,3 +85,38 @@ def test_pour_does_not_depend_on_the_thread_count():
         numba.set_num_threads(before)
     assert np.array_equal(beds[0].positions_m, beds[1].positions_m)
     assert np.array_equal(beds[0].radii_m, beds[1].radii_m)
+
+
+def test_surface_meshes_in_one_or_two_processes_give_the_same_mesh():
+    """The surfaces are meshed in two fixed halves, one in a forked copy: on two processes at
+    once or on one after the other, the mesh is the same, node for node; other process counts
+    are refused."""
+    from particlebed.conduction.geometry import lattice_cube
+    from particlebed.conduction.mesh import RESOLUTIONS, build_mesh
+    from particlebed.errors import ParameterError
+    from particlebed.physics.solid import silica
+
+    geom = lattice_cube("bcc", 330e-6, silica(), 1)
+    res = RESOLUTIONS["quick"].scaled(3.0)
+    one, two = (build_mesh(geom, res, processes=p) for p in (1, 2))
+    assert one.n_elements == two.n_elements > 1000
+    assert np.array_equal(one.tets, two.tets) and np.array_equal(one.points, two.points)
+    assert np.array_equal(one.interface, two.interface)
+    with pytest.raises(ParameterError, match="processes"):
+        build_mesh(geom, res, processes=3)
+
+
+def test_a_failure_in_the_forked_surface_half_is_a_mesh_error(monkeypatch):
+    """What goes wrong in the forked copy reaches the caller as gmsh's failures do: each retry
+    of MESH_RETRIES, then one MeshError with the copy's message."""
+    from particlebed.conduction import mesh as M
+    from particlebed.conduction.geometry import lattice_cube
+    from particlebed.physics.solid import silica
+
+    def broken(surface):
+        raise ValueError(f"no mesh for surface {surface}")
+
+    monkeypatch.setattr(M, "_surface_mesh", broken)  # the copy is forked: it has the patch
+    geom = lattice_cube("sc", 330e-6, silica(), 1)
+    with pytest.raises(M.MeshError, match="no mesh for surface"):
+        M.build_mesh(geom, M.RESOLUTIONS["quick"].scaled(4.0), processes=2)

@@ -36,7 +36,8 @@ NUMERICS = {
     # 3: curve sizes integrated to 1e-3 (gmsh's Mesh.LcIntegrationPrecision), cap fields
     # 4: the element size is one compiled function with exact distances to the rims
     # (conduction/sizing.py), not gmsh fields that sample the rim curves
-    "mesh": 4,
+    # 5: the surfaces meshed in two fixed halves, one in a forked copy (mesh._mesh_surfaces)
+    "mesh": 5,
     # 2: every gas element at its own Knudsen weight (no pore-size classes: k_sg -5e-4..+3e-4),
     # CG balanced with the solid pieces' coarse space, rtol 1e-7
     "case": 2,

@@ -276,6 +276,14 @@ def structure_tasks(bed: ReproduceTask) -> list[ReproduceTask]:
     return [replace(bed, structure=s) for s in study.structures]
 
 
+def _one_mesh_process() -> None:
+    """A pool worker meshes its surfaces in one process: the workers already use the cores
+    (the mesh is the same, conduction.mesh.MESH_PROCESSES)."""
+    from particlebed.conduction import mesh
+
+    mesh.MESH_PROCESSES = 1
+
+
 def _run_tasks(tasks, workers, dask_address, progress, pour_first=False) -> tuple[list, dict]:
     """Results of ``run_task`` for every task (in the order they finish) and the timings of
     the pours run first (with ``workers`` > 1, or ``pour_first`` when not on Dask)."""
@@ -320,7 +328,9 @@ def _run_tasks(tasks, workers, dask_address, progress, pour_first=False) -> tupl
         # spawn, not fork: children forked after the pours (numba's OpenMP threads running in
         # this process) sat on a futex and never started their work
         spawn = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(int(workers), mp_context=spawn) as pool:
+        with ProcessPoolExecutor(
+            int(workers), mp_context=spawn, initializer=_one_mesh_process
+        ) as pool:
             for fut in as_completed([pool.submit(run_task, t) for t in tasks]):
                 results.append(fut.result())
                 bar.update()

@@ -9,10 +9,16 @@ gaps, growing to ``far_size_D`` away from them.
 Meshing is deterministic: gmsh runs on one thread (:data:`MESH_THREADS`), so the same geometry
 and resolution give the same mesh, node for node, and the same k to the last bit (with two
 threads HXT's parallel insertion gave 37,393-37,582 elements for one SC cell and k_sg spread
-0.27 %). Ctrl-C stops a mesh at once (:func:`_gmsh_interruptible`).
+0.27 %). The surfaces are meshed in two fixed halves, one of them in a forked copy of the
+process (:func:`_mesh_surfaces`): on two cores at the same time, on one after each other, with
+the same mesh either way. Ctrl-C stops a mesh at once (:func:`_gmsh_interruptible`).
 """
 
+import os
+import pickle
 import signal
+import sys
+import tempfile
 import threading
 import time
 from contextlib import contextmanager
@@ -163,6 +169,11 @@ class CubeMesh:
 #: (docs/conduction.md).
 MESH_THREADS = 1
 
+#: Processes for the surface meshes (:func:`_mesh_surfaces`): 2 meshes the two halves of the
+#: surfaces at the same time, 1 one after the other; the mesh is the same. A study's pool
+#: workers set it to 1 (two workers already use the two cores).
+MESH_PROCESSES = 2
+
 
 @contextmanager
 def _gmsh_interruptible():
@@ -206,15 +217,21 @@ def build_mesh(
     resolution: MeshResolution | None = None,
     threads: int = MESH_THREADS,
     verbose: bool = False,
+    processes: int | None = None,
 ) -> CubeMesh:
     """Mesh ``geometry`` with gmsh; returns a :class:`CubeMesh`. ``threads`` > 1 may be faster
-    on big cubes but gives a slightly different mesh each time (see :data:`MESH_THREADS`)."""
+    on big cubes but gives a slightly different mesh each time (see :data:`MESH_THREADS`).
+    ``processes`` (1 or 2; default :data:`MESH_PROCESSES`) changes the time, not the mesh."""
+    processes = MESH_PROCESSES if processes is None else processes
+    if processes not in (1, 2):
+        from particlebed.errors import ParameterError
+
+        raise ParameterError("processes", processes, "1 or 2")
     with _gmsh_interruptible():
-        return _build_mesh(geometry, resolution, threads, verbose)
+        return _build_mesh(geometry, resolution, threads, verbose, processes)
 
 
-def _build_mesh(geometry, resolution, threads, verbose) -> CubeMesh:
-    import sys
+def _build_mesh(geometry, resolution, threads, verbose, processes=1) -> CubeMesh:
 
     from particlebed.errors import ParameterError
 
@@ -227,7 +244,7 @@ def _build_mesh(geometry, resolution, threads, verbose) -> CubeMesh:
     settings = [res] + [replace(res, **change) for change in MESH_RETRIES]
     for n, setting in enumerate(settings):
         try:
-            return _build_mesh_once(geometry, setting, threads, verbose)
+            return _build_mesh_once(geometry, setting, threads, verbose, processes)
         except _GmshFailed as exc:
             error = str(exc)
             import gmsh
@@ -240,7 +257,7 @@ def _build_mesh(geometry, resolution, threads, verbose) -> CubeMesh:
     raise MeshError(f"gmsh could not mesh the cube ({error}; also with {list(MESH_RETRIES)})")
 
 
-def _build_mesh_once(geometry, res, threads, verbose) -> CubeMesh:
+def _build_mesh_once(geometry, res, threads, verbose, processes=1) -> CubeMesh:
     import gmsh
 
     g = geometry
@@ -261,7 +278,7 @@ def _build_mesh_once(geometry, res, threads, verbose) -> CubeMesh:
         sizes = _size_field(g, res, caps)
         sizing.install(sizes)
         try:
-            _generate(res)
+            _generate(res, processes if threads == 1 else None)
         except Exception as exc:  # gmsh raises plain Exception
             raise _GmshFailed(str(exc)) from None
         finally:
@@ -571,7 +588,9 @@ def _disk_fraction(centre: np.ndarray, axis: np.ndarray, radius: float, edge_D: 
     return float(np.mean(np.all((x > -tol) & (x < edge_D + tol), axis=1)))
 
 
-def _generate(res: MeshResolution) -> None:
+def _generate(res: MeshResolution, processes: int | None = 1) -> None:
+    """Curves, surfaces (:func:`_mesh_surfaces`; all at once where ``processes`` is None) and
+    volumes of gmsh's current model."""
     import gmsh
 
     gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
@@ -585,7 +604,126 @@ def _generate(res: MeshResolution) -> None:
     # the cubes' many distance fields that took 81 of 127 s on a 3 D quick cube (1D: 2.3 s at
     # 1e-3; 434,000 tetrahedra against 432,640)
     gmsh.option.setNumber("Mesh.LcIntegrationPrecision", res.lc_integration_precision)
-    gmsh.model.mesh.generate(3)
+    if processes is None:
+        gmsh.model.mesh.generate(3)
+        return
+    gmsh.model.mesh.generate(1)
+    _mesh_surfaces(processes)
+    gmsh.option.setNumber("Mesh.MeshOnlyEmpty", 1)  # the surfaces are meshed: keep them
+    try:
+        gmsh.model.mesh.generate(3)
+    finally:
+        gmsh.option.setNumber("Mesh.MeshOnlyEmpty", 0)
+
+
+def _mesh_surfaces(processes: int) -> None:
+    """Mesh the surfaces of gmsh's current model (its curves meshed) in two fixed halves: every
+    other surface in a forked copy of this process, the rest here, then the copy's surface
+    meshes added to this model, in a fixed order.
+
+    Each half is meshed from the same state (the fork's copy of the model and of the heap) in
+    either case: with ``processes`` 2 at the same time, with 1 this process waits for the copy
+    before its own half. The mesh is therefore the same for 1 and 2 (gmsh's own parallel
+    surface meshing, ``Mesh.MaxNumThreads2D``, gives a different mesh each run). On the 4 D cube
+    of the 330 um paper bed (1471 surfaces) two processes take gmsh's 2D from 67 to 36 s.
+    Without ``os.fork`` (Windows) the surfaces are meshed at once: another mesh, as
+    deterministic."""
+    import gmsh
+
+    surfaces = [t for _, t in gmsh.model.getEntities(2)]
+    if len(surfaces) < 2 or not hasattr(os, "fork"):
+        gmsh.model.mesh.generate(2)
+        return
+    theirs, ours = surfaces[0::2], surfaces[1::2]
+    # an unlinked file: nothing is left behind whichever process ends how
+    fd, path = tempfile.mkstemp(prefix="particlebed-surfaces-", suffix=".pickle")
+    os.unlink(path)
+    parent = os.getpid()
+    pid = os.fork()
+    if pid == 0:  # the copy: mesh its half, write it, and end without returning to the caller
+        try:
+            _end_with_parent(parent)
+            try:
+                _mesh_only(ours, theirs)
+                payload = ("meshes", [_surface_mesh(s) for s in theirs])
+            except BaseException as exc:  # noqa: BLE001 - sent to the parent, which raises it
+                payload = ("error", str(exc))
+            with os.fdopen(fd, "wb") as fh:
+                pickle.dump(payload, fh, protocol=pickle.HIGHEST_PROTOCOL)
+        finally:
+            os._exit(0)
+    # this process does the same in the same order with 1 or 2 processes (mesh its half, then
+    # read the copy's): the copy only ever waits for, or runs beside, this half
+    waited = processes == 1
+    try:
+        if waited:
+            os.waitpid(pid, 0)
+        _mesh_only(theirs, ours)
+    except BaseException:
+        if not waited:  # this half failed: the copy is not needed
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        os.close(fd)
+        raise
+    finally:
+        if not waited:
+            os.waitpid(pid, 0)
+        gmsh.model.setVisibility(gmsh.model.getEntities(2), 1)
+        gmsh.option.setNumber("Mesh.MeshOnlyVisible", 0)
+    os.lseek(fd, 0, os.SEEK_SET)  # the copy wrote through the same open file
+    with os.fdopen(fd, "rb") as fh:
+        try:
+            payload = pickle.load(fh)
+        except EOFError:
+            payload = ("error", "the process meshing half of the surfaces ended without a result")
+    kind, meshes = payload
+    if kind == "error":
+        raise RuntimeError(meshes)
+    next_tag = int(gmsh.model.mesh.getMaxNodeTag()) + 1
+    for surface, tags, coords, params, triangles in meshes:
+        new = np.arange(next_tag, next_tag + len(tags), dtype=np.uint64)
+        next_tag += len(tags)
+        renumber = np.arange(max(int(triangles.max(initial=0)), int(tags.max(initial=0))) + 1)
+        renumber[tags.astype(np.int64)] = new
+        gmsh.model.mesh.addNodes(2, surface, new, coords, params)
+        gmsh.model.mesh.addElementsByType(surface, 2, [], renumber[triangles.astype(np.int64)])
+
+
+def _end_with_parent(parent: int) -> None:
+    """Have the kernel end this (forked) process when ``parent`` ends (Linux; elsewhere the
+    copy ends when its half is meshed)."""
+    import ctypes
+
+    try:
+        ctypes.CDLL(None).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != parent:  # the parent ended before the call
+        os._exit(1)
+
+
+def _mesh_only(hidden: list[int], shown: list[int]) -> None:
+    """Mesh the surfaces ``shown`` of gmsh's current model, not those ``hidden``."""
+    import gmsh
+
+    gmsh.option.setNumber("Mesh.MeshOnlyVisible", 1)
+    gmsh.model.setVisibility([(2, s) for s in hidden], 0)
+    gmsh.model.setVisibility([(2, s) for s in shown], 1)
+    gmsh.model.mesh.generate(2)
+
+
+def _surface_mesh(surface: int) -> tuple:
+    """(surface, inner node tags, their coordinates, parametric coordinates, triangles' node
+    tags) of one meshed surface of gmsh's current model."""
+    import gmsh
+
+    tags, coords, params = gmsh.model.mesh.getNodes(2, surface, includeBoundary=False)
+    types, _, nodes = gmsh.model.mesh.getElements(2, surface)
+    if list(types) != [2]:
+        raise RuntimeError(f"surface {surface}: element types {list(types)}, not triangles")
+    return surface, tags, coords, params, nodes[0]
 
 
 #: What a failed mesh is generated again with, one after the other. gmsh's HXT now and then
