@@ -35,7 +35,7 @@ def local_pore_size(
     todo = np.arange(len(pts))
     k = min(max(neighbours, 2), len(r))
     while todo.size:
-        dist, idx = tree.query(pts[todo], k=k)
+        dist, idx = tree.query(pts[todo], k=k, workers=-1)  # every core; exact either way
         surf = np.maximum(dist - r[idx], 0.0)
         two = np.partition(surf, 1, axis=1)[:, :2]
         out[todo] = two.sum(axis=1)

@@ -28,6 +28,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 import scipy.sparse as sp
+from numba import njit
 
 from particlebed.conduction.mesh import CubeMesh
 
@@ -575,26 +576,51 @@ def _mortar_rows(points, cap_tris, cap_of_tri, src, dst_cap, shift, weight, chun
     for lo in range(0, xq.shape[0], chunk):
         sl = slice(lo, min(lo + chunk, xq.shape[0]))
         x, d = xq[sl], dq[sl]
-        _, cand = tree.query(np.column_stack([x, far * d]), k=k)
-        cand = cand.reshape(len(x), k)
-        e1, e2 = b[cand] - a[cand], c[cand] - a[cand]
-        rel = x[:, None, :] - a[cand]
-        d11, d12, d22 = (e1 * e1).sum(-1), (e1 * e2).sum(-1), (e2 * e2).sum(-1)
-        r1, r2 = (rel * e1).sum(-1), (rel * e2).sum(-1)
-        det = d11 * d22 - d12**2
-        l1 = (d22 * r1 - d12 * r2) / det
-        l2 = (d11 * r2 - d12 * r1) / det
-        score = np.minimum(np.minimum(1 - l1 - l2, l1), l2)
-        score[cap_of_tri[cand] != d[:, None]] = -np.inf  # a cap of fewer than k triangles
-        best = np.argmax(score, axis=1)
-        pick = np.arange(len(x))
-        lam = np.clip(np.stack([1 - l1 - l2, l1, l2], axis=-1)[pick, best], 0.0, None)
-        lam /= lam.sum(axis=1, keepdims=True)
-        nodes[sl, 3:] = cap_tris[:, cand[pick, best]].T
+        _, cand = tree.query(np.column_stack([x, far * d]), k=k, workers=-1)  # every core
+        best, lam = _best_triangles(x, d, cand.reshape(len(x), k), a, b, c, cap_of_tri)
+        nodes[sl, 3:] = cap_tris[:, best].T
         phi[sl, 3:] = -lam
     rows = np.repeat(np.arange(xq.shape[0]), 6)
     B = sp.csr_matrix((phi.ravel(), (rows, nodes.ravel())), shape=(xq.shape[0], P.shape[1]))
     return B, wq
+
+
+@njit(cache=True)
+def _best_triangles(x, d, cand, a, b, c, cap_of_tri):
+    """For each point x[i] (n x 3) the candidate triangle cand[i, :] of cap d[i] that holds it
+    best (the largest smallest barycentric coordinate; the first of equals, a triangle of
+    another cap never), and the point's barycentric coordinates there, clipped to >= 0 and
+    summed to 1. Compiled: one loop instead of (n, 8, 3) temporaries (8 of the 12 s of the cap
+    couplings of a 4 D cube)."""
+    n, k = cand.shape
+    best = np.empty(n, np.int64)
+    lam = np.empty((n, 3))
+    for i in range(n):
+        top, pick, m0, m1, m2 = -np.inf, cand[i, 0], 0.0, 0.0, 0.0
+        for j in range(k):
+            t = cand[i, j]
+            e1 = b[t] - a[t]
+            e2 = c[t] - a[t]
+            rel = x[i] - a[t]
+            d11 = e1[0] * e1[0] + e1[1] * e1[1] + e1[2] * e1[2]
+            d12 = e1[0] * e2[0] + e1[1] * e2[1] + e1[2] * e2[2]
+            d22 = e2[0] * e2[0] + e2[1] * e2[1] + e2[2] * e2[2]
+            r1 = rel[0] * e1[0] + rel[1] * e1[1] + rel[2] * e1[2]
+            r2 = rel[0] * e2[0] + rel[1] * e2[1] + rel[2] * e2[2]
+            det = d11 * d22 - d12 * d12
+            l1 = (d22 * r1 - d12 * r2) / det
+            l2 = (d11 * r2 - d12 * r1) / det
+            l0 = 1 - l1 - l2
+            score = min(min(l0, l1), l2) if cap_of_tri[t] == d[i] else -np.inf
+            if j == 0 or score > top:
+                top, pick, m0, m1, m2 = score, t, l0, l1, l2
+        m0, m1, m2 = max(m0, 0.0), max(m1, 0.0), max(m2, 0.0)
+        total = m0 + m1 + m2
+        best[i] = pick
+        lam[i, 0] = m0 / total
+        lam[i, 1] = m1 / total
+        lam[i, 2] = m2 / total
+    return best, lam
 
 
 def solid_pieces(mesh: CubeMesh) -> np.ndarray:
