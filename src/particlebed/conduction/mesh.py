@@ -21,6 +21,7 @@ import sys
 import tempfile
 import threading
 import time
+import warnings
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 
@@ -639,7 +640,11 @@ def _mesh_surfaces(processes: int) -> None:
     fd, path = tempfile.mkstemp(prefix="particlebed-surfaces-", suffix=".pickle")
     os.unlink(path)
     parent = os.getpid()
-    pid = os.fork()
+    with warnings.catch_warnings():
+        # Python >= 3.12 warns about fork in a process with threads (BLAS, numba): the copy
+        # runs only gmsh on its own model copy and pickle, and ends with os._exit
+        warnings.simplefilter("ignore", DeprecationWarning)
+        pid = os.fork()
     if pid == 0:  # the copy: mesh its half, write it, and end without returning to the caller
         try:
             _end_with_parent(parent)
