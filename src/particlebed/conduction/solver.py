@@ -558,7 +558,7 @@ def _mortar_rows(points, cap_tris, cap_of_tri, src, dst_cap, shift, weight, chun
 
     P = points
     nq = len(_QW)
-    a, b, c = (P[:, cap_tris[k]].T for k in range(3))  # (T, 3) each
+    a, b, c = (np.ascontiguousarray(P[:, cap_tris[k]].T) for k in range(3))  # (T, 3) each
     far = 10.0 * (np.abs(P).max() + 1.0)
     tree = cKDTree(np.column_stack([(a + b + c) / 3.0, far * cap_of_tri]))
     k = min(8, cap_tris.shape[1])
@@ -599,14 +599,14 @@ def _best_triangles(x, d, cand, a, b, c, cap_of_tri):
         top, pick, m0, m1, m2 = -np.inf, cand[i, 0], 0.0, 0.0, 0.0
         for j in range(k):
             t = cand[i, j]
-            e1 = b[t] - a[t]
-            e2 = c[t] - a[t]
-            rel = x[i] - a[t]
-            d11 = e1[0] * e1[0] + e1[1] * e1[1] + e1[2] * e1[2]
-            d12 = e1[0] * e2[0] + e1[1] * e2[1] + e1[2] * e2[2]
-            d22 = e2[0] * e2[0] + e2[1] * e2[1] + e2[2] * e2[2]
-            r1 = rel[0] * e1[0] + rel[1] * e1[1] + rel[2] * e1[2]
-            r2 = rel[0] * e2[0] + rel[1] * e2[1] + rel[2] * e2[2]
+            e10, e11, e12 = b[t, 0] - a[t, 0], b[t, 1] - a[t, 1], b[t, 2] - a[t, 2]
+            e20, e21, e22 = c[t, 0] - a[t, 0], c[t, 1] - a[t, 1], c[t, 2] - a[t, 2]
+            q0, q1, q2 = x[i, 0] - a[t, 0], x[i, 1] - a[t, 1], x[i, 2] - a[t, 2]
+            d11 = e10 * e10 + e11 * e11 + e12 * e12
+            d12 = e10 * e20 + e11 * e21 + e12 * e22
+            d22 = e20 * e20 + e21 * e21 + e22 * e22
+            r1 = q0 * e10 + q1 * e11 + q2 * e12
+            r2 = q0 * e20 + q1 * e21 + q2 * e22
             det = d11 * d22 - d12 * d12
             l1 = (d22 * r1 - d12 * r2) / det
             l2 = (d11 * r2 - d12 * r1) / det
