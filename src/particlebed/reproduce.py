@@ -78,11 +78,9 @@ def task_configs(task: ReproduceTask):
     dem_setup = {"speed_tolerance_m_s": 1e-3}
     study_setup = {}
     if task.quick:
-        # E / 3000 (cohesion rescaled by the energy rule): the pours 2.3x faster; the packing
-        # within the seed scatter of E / 1000 (docs/dem.md "Stiffness scaling", docs/study.md)
-        dem_setup.update(
-            n_particles=1000, box_D=(8.0, 8.0, 12.0), max_settle_chunks=10, softening=3000.0
-        )
+        # (E / 3000 made the pours 2.3x faster and kept density and CN within the seed scatter,
+        # but moved the 3 D cubes' k_sg by -12..+13 %: not taken, BENCHMARKS.md session 9)
+        dem_setup.update(n_particles=1000, box_D=(8.0, 8.0, 12.0), max_settle_chunks=10)
         study_setup = {"edge_D": 3.0, "resolution": "quick"}
     dem_setup.update(task.dem_overrides)
     dem = PackingConfig(diameter_m=d, diameter_std_m=std, **dem_setup)
@@ -238,7 +236,7 @@ def reproduce(
     )
     timings["total"] = time.perf_counter() - t0
     notes = [
-        "quick: 1000-particle 8 x 8 x 12 D beds (E / 3000), 3 D cubes, one SC cell, quick meshes"
+        "quick: 1000-particle 8 x 8 x 12 D beds, 3 D cubes, one SC cell, quick meshes"
         if quick
         else "full: paper boxes (4500 particles), 4 D cubes, one SC cell, default meshes",
         "k_s from the solid-only solve (see docs/conduction.md on the 0.01 Torr variant); the "
