@@ -171,6 +171,8 @@ def run(args: argparse.Namespace) -> int:
     if args.out:
         from particlebed.visuals.conduction import write_cube_fields
 
+        # the solver's hierarchies are not needed for the fields (1.4 GB of a 4 D cube)
+        solution.problem.forget()
         write_cube_fields(args.out, solution)
         write_json(Path(args.out) / "result.json", d)
     if args.json:
@@ -211,6 +213,7 @@ def _run_cubes(args: argparse.Namespace, n_cubes: int) -> int:
         if args.out:
             from particlebed.visuals.conduction import write_cube_fields
 
+            solution.problem.forget()  # the hierarchies are not needed for the fields
             write_cube_fields(Path(args.out) / f"cube_{k}", solution)
 
     res = solve_cubes(

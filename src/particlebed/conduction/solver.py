@@ -183,11 +183,15 @@ class ConductionProblem:
             return self.knudsen.element_conductivities(k_s, k_g, g_D)
         return np.where(self.mesh.solid, k_s, k_g)
 
-    def forget(self, key: str) -> None:
-        """Drop the AMG hierarchies and earlier solutions of ``key`` (memory: a hierarchy is
-        about the size of the matrix), e.g. after a solve that is not repeated."""
-        self._amg.pop(key, None)
-        self._snapshots.pop(key, None)
+    def forget(self, key: str | None = None) -> None:
+        """Drop the AMG hierarchies and earlier solutions of ``key`` (all keys if None; memory:
+        a hierarchy is about the size of the matrix), e.g. after a solve that is not repeated
+        or before the fields are written. Later solves build what they need again."""
+        for store in (self._amg, self._snapshots):
+            if key is None:
+                store.clear()
+            else:
+                store.pop(key, None)
 
     def _piece_basis(self, free: np.ndarray) -> sp.csr_matrix:
         """Indicator columns of the solid pieces on the free nodes (free x pieces)."""
