@@ -10,8 +10,8 @@ Meshing is deterministic: gmsh runs on one thread (:data:`MESH_THREADS`), so the
 and resolution give the same mesh, node for node, and the same k to the last bit (with two
 threads HXT's parallel insertion gave 37,393-37,582 elements for one SC cell and k_sg spread
 0.27 %). The surfaces are meshed in two fixed halves, one of them in a forked copy of the
-process (:func:`_mesh_surfaces`): on two cores at the same time, on one after each other, with
-the same mesh either way. Ctrl-C stops a mesh at once (:func:`_gmsh_interruptible`).
+process (:func:`_mesh_surfaces`): on two cores at the same time or on one, one after the
+other, with the same mesh either way. Ctrl-C stops a mesh at once (:func:`_gmsh_interruptible`).
 """
 
 import os
@@ -233,7 +233,6 @@ def build_mesh(
 
 
 def _build_mesh(geometry, resolution, threads, verbose, processes=1) -> CubeMesh:
-
     from particlebed.errors import ParameterError
 
     res = resolution or MeshResolution()
