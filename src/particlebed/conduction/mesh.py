@@ -31,7 +31,7 @@ from particlebed.conduction import sizing
 from particlebed.conduction.geometry import CubeGeometry, _pairs
 from particlebed.conduction.sizing import SizeField
 from particlebed.conduction.subgrid import CAP_RADIUS_R, ContactPair
-from particlebed.errors import MeshError
+from particlebed.errors import MeshError, ParameterError
 
 
 @dataclass(frozen=True)
@@ -224,17 +224,13 @@ def build_mesh(
     on big cubes but gives a slightly different mesh each time (see :data:`MESH_THREADS`).
     ``processes`` (1 or 2; default :data:`MESH_PROCESSES`) changes the time, not the mesh."""
     processes = MESH_PROCESSES if processes is None else processes
-    if processes not in (1, 2):
-        from particlebed.errors import ParameterError
-
-        raise ParameterError("processes", processes, "1 or 2")
     with _gmsh_interruptible():
         return _build_mesh(geometry, resolution, threads, verbose, processes)
 
 
 def _build_mesh(geometry, resolution, threads, verbose, processes=1) -> CubeMesh:
-    from particlebed.errors import ParameterError
-
+    if processes not in (1, 2):
+        raise ParameterError("processes", processes, "1 or 2")
     res = resolution or MeshResolution()
     if res.contacts not in CONTACT_MODELS:
         raise ParameterError("contacts", res.contacts, " or ".join(CONTACT_MODELS))
@@ -360,8 +356,6 @@ def _contact_caps(g: CubeGeometry, res: MeshResolution) -> dict:
     side of its width on a grid of widths a factor :data:`GAP_CLASS_RATIO` apart, with linear
     interpolation weights in the log of the width (so that a few inner problems serve every
     gap); and the class whose film sizes its mesh."""
-    from particlebed.errors import ParameterError
-
     x, r, L = g.centres_D, g.radii_D, g.edge_D
     i, j = g.contacts[:, 0].astype(int), g.contacts[:, 1].astype(int)
     a = np.asarray(g.neck_radii_D, float)
