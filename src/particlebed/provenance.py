@@ -37,7 +37,8 @@ NUMERICS = {
     # 4: the element size is one compiled function with exact distances to the rims
     # (conduction/sizing.py), not gmsh fields that sample the rim curves
     # 5: the surfaces meshed in two fixed halves, one in a forked copy (mesh._mesh_surfaces)
-    "mesh": 5,
+    # 6: subgrid booleans glued (mesh._subgrid_model): no spurious short edges
+    "mesh": 6,
     # 2: every gas element at its own Knudsen weight (no pore-size classes: k_sg -5e-4..+3e-4),
     # CG balanced with the solid pieces' coarse space, rtol 1e-7
     "case": 2,

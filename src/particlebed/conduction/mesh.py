@@ -266,7 +266,13 @@ def _build_mesh_once(geometry, res, threads, verbose, processes=1) -> CubeMesh:
         if res.contacts == "subgrid":
             caps = _contact_caps(g, res)
         if caps is not None and len(caps["i"]):
-            vols, solid_tags, cap_surfaces = _subgrid_model(g, caps)
+            try:
+                vols, solid_tags, cap_surfaces = _subgrid_model(g, caps)
+            except _GlueFailed as exc:
+                sys.stderr.write(f"mesh: the glued booleans failed ({exc}); again without glue\n")
+                gmsh.model.remove()
+                gmsh.model.add("cube")
+                vols, solid_tags, cap_surfaces = _subgrid_model(g, caps, glue=False)
         else:
             caps = None
             vols, solid_tags = _fused_model(g)
@@ -443,11 +449,20 @@ GAP_CLASS_MIN_D = 1e-3
 GAP_CLASS_RATIO = 1.5
 
 
-def _subgrid_model(g: CubeGeometry, caps: dict) -> tuple[list[int], set[int], list]:
+def _subgrid_model(
+    g: CubeGeometry, caps: dict, glue: bool = True
+) -> tuple[list[int], set[int], list]:
     """Spheres cut at their caps (the cylinder of radius b between the two caps of each contact
     is taken out: the neck, the film and the caps' lenses), cut by the cube, the cube fragmented
     with them; the cylinders' volumes are removed from the model (not meshed). Returns the
-    volumes, the solid ones, and per contact the cap surfaces of each side."""
+    volumes, the solid ones, and per contact the cap surfaces of each side.
+
+    With ``glue`` the cuts at the caps and the fragment use OpenCASCADE's glue option (shift):
+    their shapes meet only in coinciding faces and edges (a cap and its cylinder's end, a
+    sphere cut by the cube and the cube's face), never cross, which is what the option
+    requires. On the 4 D cube of the 330 um paper bed it took the booleans from 51 to 16 s and
+    dropped a spurious 2e-6 D edge that the general algorithm left (BENCHMARKS.md);
+    :func:`_check_volumes` guards it."""
     import gmsh
 
     occ = gmsh.model.occ
@@ -460,28 +475,43 @@ def _subgrid_model(g: CubeGeometry, caps: dict) -> tuple[list[int], set[int], li
         cyl.append((3, c))
         tools.setdefault(int(caps["i"][k]), []).append((3, c))
         tools.setdefault(int(caps["j"][k]), []).append((3, c))
+    b_of: dict[int, list[float]] = {}  # the cap radii of each sphere
+    for k, b in enumerate(caps["b"]):
+        b_of.setdefault(int(caps["i"][k]), []).append(float(b))
+        b_of.setdefault(int(caps["j"][k]), []).append(float(b))
     pieces = []
-    for s, (c, r) in enumerate(zip(g.centres_D, g.radii_D, strict=True)):
-        sph = (3, occ.addSphere(*c, r))
-        if s in tools:
-            out, _ = occ.cut([sph], tools[s], removeTool=False)
-            pieces += out
-        else:
-            pieces.append(sph)
+    with _glue(glue):
+        for s, (c, r) in enumerate(zip(g.centres_D, g.radii_D, strict=True)):
+            sph = (3, occ.addSphere(*c, r))
+            if s in tools:
+                out, _ = occ.cut([sph], tools[s], removeTool=False)
+                if glue:
+                    _check_capped(out, float(r), b_of[s])
+                pieces += out
+            else:
+                pieces.append(sph)
     box = occ.addBox(0, 0, 0, L, L, L)
     solid, _ = occ.intersect(pieces, occ.copy([(3, box)]))
-    holes = []
-    for k, c in enumerate(cyl):  # one by one: the contact of each hole is known
+    # the holes that reach out of the cube cut by it, all in one boolean (one per hole took
+    # 7.2 instead of 1.3 s on the 4 D cube of the 330 um bed); the rest lie inside
+    holes = [[c] for c in cyl]
+    crossing = []
+    for k in range(len(cyl)):
         ends = np.array([caps["cap_i"][k], caps["cap_j"][k]])
         b = float(caps["b"][k])
-        if np.all(ends - b > 1e-9) and np.all(ends + b < L - 1e-9):
-            holes.append([c])  # inside the cube: nothing to cut
-            continue
-        h, _ = occ.intersect([c], occ.copy([(3, box)]))
-        holes.append(h)
+        if not (np.all(ends - b > 1e-9) and np.all(ends + b < L - 1e-9)):
+            crossing.append(k)
+    if crossing:
+        _, inside = occ.intersect([cyl[k] for k in crossing], occ.copy([(3, box)]))
+        for k, parts in zip(crossing, inside[: len(crossing)], strict=True):  # then the tool's
+            holes[k] = list(parts)
     flat = [h for hs in holes for h in hs]
-    _, mapping = occ.fragment([(3, box)], solid + flat)
+    volumes = [occ.getMass(3, t) for _, t in solid + flat] if glue else []
+    with _glue(glue):
+        _, mapping = occ.fragment([(3, box)], solid + flat)
     occ.synchronize()
+    if glue:
+        _check_fragment(mapping[1:], volumes, L)
     ns = len(solid)
     solid_tags = {t for m in mapping[1 : 1 + ns] for _, t in m}
     hole_of = {}
@@ -510,6 +540,53 @@ def _subgrid_model(g: CubeGeometry, caps: dict) -> tuple[list[int], set[int], li
         gmsh.model.removeEntities(loose)
     caps["surfaces"] = cap_surfaces
     return [t for _, t in gmsh.model.getEntities(3)], solid_tags, cap_surfaces
+
+
+@contextmanager
+def _glue(on: bool):
+    """OpenCASCADE's glue option (shift) for the booleans inside, off again after."""
+    import gmsh
+
+    gmsh.option.setNumber("Geometry.OCCBooleanGlue", 1 if on else 0)
+    try:
+        yield
+    finally:
+        gmsh.option.setNumber("Geometry.OCCBooleanGlue", 0)
+
+
+class _GlueFailed(Exception):
+    """A glued boolean gave another shape than the general one would."""
+
+
+def _check_capped(out: list, radius_D: float, cap_radii_D: list[float], rtol=1e-5) -> None:
+    """A sphere cut at its caps is one volume: the sphere less the lens beyond each cap
+    (pi (R - d)^2 (2 R + d) / 3, d = sqrt(R^2 - b^2) from the centre), else
+    :class:`_GlueFailed`. (Gluing shapes that cross leaves the sphere whole or in pieces.)"""
+    import gmsh
+
+    R = radius_D
+    d = np.sqrt(R**2 - np.asarray(cap_radii_D) ** 2)
+    exact = 4 / 3 * np.pi * R**3 - float(np.sum(np.pi * (R - d) ** 2 * (2 * R + d) / 3))
+    got = sum(gmsh.model.occ.getMass(3, t) for _, t in out)
+    if len(out) != 1 or abs(got - exact) > rtol * exact:
+        raise _GlueFailed(
+            f"a capped sphere came out as {len(out)} volumes of {got:.9g}, not {exact:.9g}"
+        )
+
+
+def _check_fragment(mapping: list, volumes: list[float], edge_D: float, rtol=1e-5) -> None:
+    """After the cube is fragmented with the solids and holes, each of these is one volume of
+    its volume before, and the model's volumes fill the cube once; else :class:`_GlueFailed`."""
+    import gmsh
+
+    occ = gmsh.model.occ
+    for parts, before in zip(mapping, volumes, strict=True):
+        got = sum(occ.getMass(3, t) for _, t in parts)
+        if len(parts) != 1 or abs(got - before) > rtol * before:
+            raise _GlueFailed(f"a piece of {before:.9g} came out as {len(parts)} of {got:.9g}")
+    total = sum(occ.getMass(3, t) for _, t in gmsh.model.getEntities(3))
+    if abs(total - edge_D**3) > 1e-6 * edge_D**3:
+        raise _GlueFailed(f"the volumes sum to {total:.9g}, the cube is {edge_D**3:.9g}")
 
 
 def _extract_caps(caps: dict, cap_surfaces: list, pts: np.ndarray, edge_D: float) -> dict:
