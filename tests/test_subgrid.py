@@ -187,3 +187,61 @@ def test_balancing_preconditioner_is_symmetric_and_exact_on_the_coarse_space():
     assert x @ (P @ y) == pytest.approx(y @ (P @ x), rel=1e-12)
     c = rng.normal(size=5)
     np.testing.assert_allclose(P @ (A @ (Z @ c)), Z @ c, rtol=1e-10, atol=1e-12)
+
+
+def _subgrid_volumes(geom, glue: bool) -> tuple[list[int], np.ndarray]:
+    """Entities per dimension and the sorted volumes of the subgrid model of ``geom``."""
+    import gmsh
+
+    from particlebed.conduction import mesh as M
+
+    M._init_gmsh(False, 1)
+    gmsh.model.add("glue")
+    try:
+        M._subgrid_model(geom, M._contact_caps(geom, MeshResolution()), glue=glue)
+        counts = [len(gmsh.model.getEntities(d)) for d in range(4)]
+        vols = np.sort([gmsh.model.occ.getMass(3, t) for _, t in gmsh.model.getEntities(3)])
+    finally:
+        gmsh.model.remove()
+    return counts, vols
+
+
+def test_glued_booleans_give_the_general_ones_shapes():
+    """The glue option (mesh._subgrid_model) is only valid for shapes that meet in coinciding
+    faces; on an FCC cell (12 caps per sphere, caps cut by the cube's faces) it gives the same
+    entities and volumes as OpenCASCADE's general booleans."""
+    geom = lattice_cube("fcc", 1.0, None, 1, neck=0.02)
+    glued, general = _subgrid_volumes(geom, True), _subgrid_volumes(geom, False)
+    assert glued[0] == general[0]
+    np.testing.assert_allclose(glued[1], general[1], rtol=1e-9)
+
+
+def test_a_failed_glue_check_meshes_without_glue(monkeypatch, capsys):
+    """If a glued boolean fails its volume check, the geometry is built again without glue."""
+    import gmsh
+
+    from particlebed.conduction import mesh as M
+
+    geom = lattice_cube("sc", 1.0, None, 1, neck=0.05)
+    res = MeshResolution(far_size_D=0.3, gas_size_D=None, cap_film_factor=0.6)
+    normal = build_mesh(geom, res)
+
+    def fail(*_):
+        raise M._GlueFailed("test")
+
+    monkeypatch.setattr(M, "_check_capped", fail)
+    again = build_mesh(geom, res)
+    assert "again without glue" in capsys.readouterr().err
+    assert again.n_elements == pytest.approx(normal.n_elements, rel=0.01)
+    assert again.n_links == normal.n_links
+    # and the check itself: a sphere that the glue left whole is not a capped sphere
+    M._init_gmsh(False, 1)
+    gmsh.model.add("whole")
+    try:
+        sph = gmsh.model.occ.addSphere(0, 0, 0, 0.5)
+        gmsh.model.occ.synchronize()
+        with pytest.raises(M._GlueFailed):
+            monkeypatch.undo()
+            M._check_capped([(3, sph)], 0.5, [0.15])
+    finally:
+        gmsh.model.remove()
