@@ -558,25 +558,31 @@ class _GlueFailed(Exception):
     """A glued boolean gave another shape than the general one would."""
 
 
-def _check_capped(out: list, radius_D: float, cap_radii_D: list[float], rtol=1e-5) -> None:
-    """A sphere cut at its caps is one volume: the sphere less the lens beyond each cap
-    (pi (R - d)^2 (2 R + d) / 3, d = sqrt(R^2 - b^2) from the centre), else
-    :class:`_GlueFailed`. (Gluing shapes that cross leaves the sphere whole or in pieces.)"""
+def _check_capped(out: list, radius_D: float, cap_radii_D: list[float], rtol=1e-4) -> None:
+    """A sphere cut at its caps is one volume bounded by one face per cap and the sphere's
+    face, of the sphere's volume less the lens beyond each cap (pi (R - d)^2 (2 R + d) / 3,
+    d = sqrt(R^2 - b^2) from the centre; to ``rtol``: OpenCASCADE's volumes of these shapes
+    are good to about 1e-5), else :class:`_GlueFailed`. (A glued cut of shapes that cross
+    leaves the sphere whole or in pieces.)"""
     import gmsh
 
+    occ = gmsh.model.occ
     R = radius_D
     d = np.sqrt(R**2 - np.asarray(cap_radii_D) ** 2)
     exact = 4 / 3 * np.pi * R**3 - float(np.sum(np.pi * (R - d) ** 2 * (2 * R + d) / 3))
-    got = sum(gmsh.model.occ.getMass(3, t) for _, t in out)
-    if len(out) != 1 or abs(got - exact) > rtol * exact:
+    got = sum(occ.getMass(3, t) for _, t in out)
+    faces = sum(len(f) for _, t in out for f in occ.getSurfaceLoops(t)[1])
+    if len(out) != 1 or faces != len(cap_radii_D) + 1 or abs(got - exact) > rtol * exact:
         raise _GlueFailed(
-            f"a capped sphere came out as {len(out)} volumes of {got:.9g}, not {exact:.9g}"
+            f"a sphere with {len(cap_radii_D)} caps came out as {len(out)} volumes, {faces} "
+            f"faces, volume {got:.9g} (expected 1, {len(cap_radii_D) + 1}, {exact:.9g})"
         )
 
 
 def _check_fragment(mapping: list, volumes: list[float], edge_D: float, rtol=1e-5) -> None:
     """After the cube is fragmented with the solids and holes, each of these is one volume of
-    its volume before, and the model's volumes fill the cube once; else :class:`_GlueFailed`."""
+    its volume before, and the model's volumes fill the cube once, to ``rtol`` (a 3 D cube's
+    volumes summed to 1.2e-6 below 27 whether glued or not); else :class:`_GlueFailed`."""
     import gmsh
 
     occ = gmsh.model.occ
@@ -585,7 +591,7 @@ def _check_fragment(mapping: list, volumes: list[float], edge_D: float, rtol=1e-
         if len(parts) != 1 or abs(got - before) > rtol * before:
             raise _GlueFailed(f"a piece of {before:.9g} came out as {len(parts)} of {got:.9g}")
     total = sum(occ.getMass(3, t) for _, t in gmsh.model.getEntities(3))
-    if abs(total - edge_D**3) > 1e-6 * edge_D**3:
+    if abs(total - edge_D**3) > rtol * edge_D**3:
         raise _GlueFailed(f"the volumes sum to {total:.9g}, the cube is {edge_D**3:.9g}")
 
 
