@@ -166,8 +166,9 @@ def reproduce(
     ``cubes``: non-overlapping cubes of each DEM bed, averaged (StudyConfig.cubes; the SC cell
     is one); that they fit is estimated before the first pour
     (:func:`~particlebed.study.check_cube_fits`) and checked on each poured bed before any
-    meshing: with ``cubes`` > 1 the beds are poured first, as with ``workers`` > 1 (on Dask
-    each DEM task checks its own bed before meshing it).
+    meshing: with ``cubes`` > 1 every bed is poured before any is meshed (on Dask each DEM
+    task checks its own bed before meshing it). With ``workers`` > 1 the pours are tasks of the
+    pool too, on one thread each, and a bed's cube starts once its bed is poured.
     ``model``: what gives the DEM beds' rows (:data:`particlebed.study.MODELS`): ``"fem"``
     (default, the cubes), ``"network"`` (the thermal network of each whole poured bed, no DEM
     cube) or ``"both"``; rows say which in their ``model`` column, the SC cells are FEM.
@@ -278,17 +279,23 @@ def structure_tasks(bed: ReproduceTask) -> list[ReproduceTask]:
     return [replace(bed, structure=s) for s in study.structures]
 
 
-def _one_mesh_process() -> None:
-    """A pool worker meshes its surfaces in one process: the workers already use the cores
-    (the mesh is the same, conduction.mesh.MESH_PROCESSES)."""
+def _one_thread_worker() -> None:
+    """A pool worker pours on one numba thread and meshes its surfaces in one process: the
+    workers already use the cores. Neither changes the numbers (the pour sums its forces over
+    a fixed number of chunks, conduction.mesh.MESH_PROCESSES gives the same mesh)."""
+    import numba
+
     from particlebed.conduction import mesh
 
     mesh.MESH_PROCESSES = 1
+    numba.set_num_threads(1)
 
 
 def _run_tasks(tasks, workers, dask_address, progress, pour_first=False) -> tuple[list, dict]:
     """Results of ``run_task`` for every task (in the order they finish) and the timings of
-    the pours run first (with ``workers`` > 1, or ``pour_first`` when not on Dask)."""
+    the pours run as tasks of their own (with ``workers`` > 1, in the pool beside the cubes; with
+    one worker, before the cubes where ``pour_first``; not on Dask, whose tasks pour their own
+    beds)."""
     from tqdm import tqdm
 
     from particlebed.errors import ParameterError
@@ -320,22 +327,48 @@ def _run_tasks(tasks, workers, dask_address, progress, pour_first=False) -> tupl
                 bar.update()
     elif workers > 1:
         import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor, as_completed
+        from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-        # pours first, one at a time: each uses every core of this machine (numba threads) and
-        # two at once slow each other down tenfold; the conduction stages then share the pool
-        for t in tasks:  # the beds' own "dem" timings are then ~0
-            if t.structure in (None, "dem"):
-                timings[f"pour_{t.label}"] = pour_task(t)
-        # spawn, not fork: children forked after the pours (numba's OpenMP threads running in
-        # this process) sat on a futex and never started their work
+        # the pours run in the pool too, on one numba thread each (_one_thread_worker): one
+        # pour is 1.8x faster on two threads than on one (BENCHMARKS.md), so two one-thread
+        # pours side by side use the cores better than one two-thread pour after another, and
+        # a bed's cube starts as soon as its own bed is poured (with pour_first, once every bed
+        # is: the cubes' fit is checked on all of them before any meshing). The pours are
+        # handed out first (each leads its bed's chain), then the DEM cubes, then the SC cells
+        # (short: they fill the end). spawn, not fork: children forked from a process whose
+        # numba OpenMP threads had run sat on a futex and never started their work.
         spawn = multiprocessing.get_context("spawn")
+        dem = [t for t in tasks if t.structure in (None, "dem")]
+        pours, poured = list(dem), set()
+        runs = dem + [t for t in tasks if t.structure not in (None, "dem")]
+        running: dict = {}
+
+        def ready(t) -> bool:
+            if t.structure not in (None, "dem"):
+                return True
+            return len(poured) == len(dem) if pour_first else t.label in poured
+
         with ProcessPoolExecutor(
-            int(workers), mp_context=spawn, initializer=_one_mesh_process
+            int(workers), mp_context=spawn, initializer=_one_thread_worker
         ) as pool:
-            for fut in as_completed([pool.submit(run_task, t) for t in tasks]):
-                results.append(fut.result())
-                bar.update()
+            while pours or runs or running:
+                while len(running) < workers and (pours or any(ready(t) for t in runs)):
+                    if pours:
+                        t = pours.pop(0)
+                        running[pool.submit(pour_task, t)] = ("pour", t)
+                    else:
+                        t = next(t for t in runs if ready(t))
+                        runs.remove(t)
+                        running[pool.submit(run_task, t)] = ("run", t)
+                finished, _ = wait(running, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    kind, t = running.pop(fut)
+                    if kind == "pour":
+                        timings[f"pour_{t.label}"] = fut.result()
+                        poured.add(t.label)
+                    else:
+                        results.append(fut.result())
+                        bar.update()
     else:
         if pour_first:  # every bed poured and its cubes placed before any meshing
             for t in tasks:
