@@ -280,7 +280,7 @@ def _build_mesh_once(geometry, res, threads, verbose, processes=1) -> CubeMesh:
         sizes = _size_field(g, res, caps)
         sizing.install(sizes)
         try:
-            _generate(res, processes if threads == 1 else None)
+            _generate(res, processes, in_halves=threads == 1)
         except Exception as exc:  # gmsh raises plain Exception
             raise _GmshFailed(str(exc)) from None
         finally:
@@ -665,9 +665,10 @@ def _disk_fraction(centre: np.ndarray, axis: np.ndarray, radius: float, edge_D: 
     return float(np.mean(np.all((x > -tol) & (x < edge_D + tol), axis=1)))
 
 
-def _generate(res: MeshResolution, processes: int | None = 1) -> None:
-    """Curves, surfaces (:func:`_mesh_surfaces`; all at once where ``processes`` is None) and
-    volumes of gmsh's current model."""
+def _generate(res: MeshResolution, processes: int = 1, in_halves: bool = True) -> None:
+    """Curves, surfaces and volumes of gmsh's current model; the surfaces in two fixed halves
+    on ``processes`` (:func:`_mesh_surfaces`), or, without ``in_halves``, all by gmsh at once
+    (with gmsh's own threads)."""
     import gmsh
 
     gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
@@ -681,7 +682,7 @@ def _generate(res: MeshResolution, processes: int | None = 1) -> None:
     # the cubes' many distance fields that took 81 of 127 s on a 3 D quick cube (1D: 2.3 s at
     # 1e-3; 434,000 tetrahedra against 432,640)
     gmsh.option.setNumber("Mesh.LcIntegrationPrecision", res.lc_integration_precision)
-    if processes is None:
+    if not in_halves:
         gmsh.model.mesh.generate(3)
         return
     gmsh.model.mesh.generate(1)
