@@ -236,11 +236,11 @@ def test_a_failed_gmsh_mesh_is_tried_again_in_a_fixed_order(monkeypatch, capsys)
     calls = []
     generate = M._generate
 
-    def flaky(r, processes):
+    def flaky(r, processes, **kw):
         calls.append(r.lc_integration_precision)
         if len(calls) == 1:
             raise Exception("HXT 3D mesh failed")
-        generate(r, processes)
+        generate(r, processes, **kw)
 
     monkeypatch.setattr(M, "_generate", flaky)
     retried = build_mesh(geom, res)
