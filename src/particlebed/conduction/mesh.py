@@ -460,9 +460,9 @@ def _subgrid_model(
     With ``glue`` the cuts at the caps and the fragment use OpenCASCADE's glue option (shift):
     their shapes meet only in coinciding faces and edges (a cap and its cylinder's end, a
     sphere cut by the cube and the cube's face), never cross, which is what the option
-    requires. On the 4 D cube of the 330 um paper bed it took the booleans from 51 to 16 s and
+    requires. On the 4 D cube of the 330 um paper bed it took the booleans from 51 to 18 s and
     dropped a spurious 2e-6 D edge that the general algorithm left (BENCHMARKS.md);
-    :func:`_check_volumes` guards it."""
+    :func:`_check_capped` and :func:`_check_fragment` guard it."""
     import gmsh
 
     occ = gmsh.model.occ
