@@ -1,6 +1,6 @@
 """What the stubbed `run` tests share (test_cubes.py, test_study_network.py): a tiny study, the
 bed that stands in for its pour, and the pour and mesh stubs. Each test file stubs the FEM
-solve its own way."""
+solve its own way. And the tiny `reproduce` of test_dask.py and test_reproduce.py."""
 
 import types
 
@@ -9,6 +9,22 @@ import numpy as np
 from particlebed.structure import Packing
 
 D = 330e-6
+
+#: One bed, the smallest of tests/test_study.py (260 particles poured as a cloud, a 1.5 D cube,
+#: quick meshes; a 1 D cube), one condition: two tasks (its DEM cube and its SC cell); keyword
+#: arguments of particlebed.reproduce.reproduce.
+TINY_REPRODUCE = dict(
+    quick=True,
+    diameters=(330e-6,),
+    dem_overrides={
+        "n_particles": 260,
+        "box_D": (6.0, 6.0, 10.0),
+        "insertion": "cloud",
+        "max_settle_chunks": 6,
+    },
+    study_overrides={"edge_D": 1.0, "temperatures_K": (300.15,), "pressures_Pa": (101325.0,)},
+    progress=False,
+)
 
 #: Two pressures, DEM and SC, 1.2 D cubes: 2 x 2 x 3 cubes fit in :func:`grid_bed`.
 TINY_STUDY = """

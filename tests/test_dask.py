@@ -8,21 +8,7 @@ import pytest
 distributed = pytest.importorskip("distributed")
 
 from particlebed.reproduce import reproduce  # noqa: E402
-
-#: One bed, the smallest of tests/test_study.py (260 particles poured as a cloud, a 1.5 D cube,
-#: quick meshes; a 1 D cube), one condition: two tasks (its DEM cube and its SC cell).
-TINY = dict(
-    quick=True,
-    diameters=(330e-6,),
-    dem_overrides={
-        "n_particles": 260,
-        "box_D": (6.0, 6.0, 10.0),
-        "insertion": "cloud",
-        "max_settle_chunks": 6,
-    },
-    study_overrides={"edge_D": 1.0, "temperatures_K": (300.15,), "pressures_Pa": (101325.0,)},
-    progress=False,
-)
+from study_stubs import TINY_REPRODUCE as TINY  # noqa: E402
 
 
 def _text(rows: list[dict]) -> str:
@@ -30,16 +16,8 @@ def _text(rows: list[dict]) -> str:
 
 
 def test_reproduce_on_a_dask_cluster_matches_the_local_pool(tmp_path):
-    import numba
-
-    # one numba thread for each pour (here for the pool's, in the Dask worker for Dask's): the
-    # bed is the same on any number, and the processes do not contend for the cores
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    try:
-        pool = reproduce(tmp_path / "pool", workers=2, **TINY)
-    finally:
-        numba.set_num_threads(before)
+    # the pool's workers pour on one numba thread each, and so do Dask's (NUMBA_NUM_THREADS)
+    pool = reproduce(tmp_path / "pool", workers=2, **TINY)
     with distributed.LocalCluster(
         n_workers=2,
         threads_per_worker=1,

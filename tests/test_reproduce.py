@@ -1,12 +1,14 @@
 """`reproduce` plumbing: tasks, polydisperse relabelling, the report's comparison table."""
 
 import importlib.util
+import json
 
 import pytest
 
 from particlebed import reproduce as rp
 from particlebed.errors import ParameterError
 from particlebed.report import polydisperse_table
+from study_stubs import TINY_REPRODUCE
 
 
 def _fake_task(task):
@@ -52,3 +54,14 @@ def test_bad_options(tmp_path):
     if importlib.util.find_spec("distributed") is None:
         with pytest.raises(ParameterError, match="dask"):
             rp.reproduce(tmp_path, dask_address="tcp://127.0.0.1:8786")
+
+
+def test_the_pool_gives_the_rows_of_one_process(tmp_path):
+    """With workers > 1 the pours are pool tasks on one numba thread each and a bed's cube
+    starts once its bed is poured (reproduce._run_tasks); the rows are those of one process
+    (pour on this process's threads, then the cube and the SC cell), to the last bit."""
+    one = rp.reproduce(tmp_path / "one", workers=1, **TINY_REPRODUCE)
+    pool = rp.reproduce(tmp_path / "pool", workers=2, **TINY_REPRODUCE)
+    assert len(pool.rows) == 4  # (dem, sc) x (760 Torr + the 0.01 Torr row)
+    assert json.dumps(pool.rows, sort_keys=True) == json.dumps(one.rows, sort_keys=True)
+    assert "pour_D330um" in pool.timings_s  # poured as a task of the pool
