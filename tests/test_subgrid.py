@@ -235,13 +235,13 @@ def test_a_failed_glue_check_meshes_without_glue(monkeypatch, capsys):
     assert again.n_elements == pytest.approx(normal.n_elements, rel=0.01)
     assert again.n_links == normal.n_links
     # and the check itself: a sphere that the glue left whole is not a capped sphere
+    monkeypatch.undo()
     M._init_gmsh(False, 1)
     gmsh.model.add("whole")
     try:
         sph = gmsh.model.occ.addSphere(0, 0, 0, 0.5)
         gmsh.model.occ.synchronize()
         with pytest.raises(M._GlueFailed):
-            monkeypatch.undo()
             M._check_capped([(3, sph)], 0.5, [0.15])
     finally:
         gmsh.model.remove()

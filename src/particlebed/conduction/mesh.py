@@ -469,16 +469,14 @@ def _subgrid_model(
     L = g.edge_D
     cyl = []
     tools: dict[int, list] = {}
+    b_of: dict[int, list[float]] = {}  # the cap radii of each sphere
     for k in range(len(caps["i"])):
         p0, p1 = caps["cap_i"][k], caps["cap_j"][k]
         c = occ.addCylinder(*p0, *(p1 - p0), float(caps["b"][k]))
         cyl.append((3, c))
-        tools.setdefault(int(caps["i"][k]), []).append((3, c))
-        tools.setdefault(int(caps["j"][k]), []).append((3, c))
-    b_of: dict[int, list[float]] = {}  # the cap radii of each sphere
-    for k, b in enumerate(caps["b"]):
-        b_of.setdefault(int(caps["i"][k]), []).append(float(b))
-        b_of.setdefault(int(caps["j"][k]), []).append(float(b))
+        for s in (int(caps["i"][k]), int(caps["j"][k])):
+            tools.setdefault(s, []).append((3, c))
+            b_of.setdefault(s, []).append(float(caps["b"][k]))
     pieces = []
     with _glue(glue):
         for s, (c, r) in enumerate(zip(g.centres_D, g.radii_D, strict=True)):
