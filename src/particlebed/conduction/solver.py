@@ -31,6 +31,7 @@ import scipy.sparse as sp
 from numba import njit
 
 from particlebed.conduction.mesh import CubeMesh
+from particlebed.conduction.multigrid import CompiledCSR, VCycle
 
 
 @dataclass(frozen=True)
@@ -133,12 +134,14 @@ class ConductionProblem:
         BLAS runs on ``blas_threads`` (1) here: CG's vector operations are too small to gain
         from more, and threads that spin beside another busy process (a second study worker)
         made every iteration about twice as slow (BENCHMARKS.md)."""
-        from scipy.sparse.linalg import cg
+        from scipy.sparse.linalg import LinearOperator, cg
         from threadpoolctl import threadpool_limits
 
         stored = [h for h in self._amg.get(key, []) if h[0] == Aff.shape[0]]
         near = [h for h in stored if np.all(np.abs(h[3] - coeffs) < self.reuse_within)]
         entry = min(near, key=lambda h: np.abs(h[3] - coeffs).sum()) if near else None
+        # CG's products on numba's threads (the same to the last bit as scipy's)
+        A_op = LinearOperator(Aff.shape, matvec=CompiledCSR(Aff).__matmul__, dtype=np.float64)
         with threadpool_limits(limits=self.blas_threads, user_api="blas"):
             for _attempt in (0, 1):
                 if entry is None:
@@ -156,7 +159,7 @@ class ConductionProblem:
                 if self.coarse_space == "solids" and free is not None:
                     M = _balanced(Aff, M, self._piece_basis(free))
                 x, info = cg(
-                    Aff, rhs, x0=x0, rtol=rtol, atol=0.0, M=M, maxiter=limit, callback=count
+                    A_op, rhs, x0=x0, rtol=rtol, atol=0.0, M=M, maxiter=limit, callback=count
                 )
                 if info == 0 or not reused:
                     break
@@ -688,7 +691,7 @@ def classical_amg(A: sp.csr_matrix):
         postsmoother=("gauss_seidel", {"sweep": "backward"}),
         max_coarse=500,
     )
-    return ml.aspreconditioner(cycle="V")
+    return VCycle(ml).as_operator()
 
 
 def smoothed_aggregation_amg(A: sp.csr_matrix):
@@ -697,7 +700,7 @@ def smoothed_aggregation_amg(A: sp.csr_matrix):
     import pyamg
 
     ml = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=500)
-    return ml.aspreconditioner(cycle="V")
+    return VCycle(ml).as_operator()
 
 
 #: CG preconditioners by name: each maps an SPD csr matrix to something CG can apply.
