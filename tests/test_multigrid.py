@@ -7,7 +7,13 @@ import pyamg
 import pytest
 import scipy.sparse as sp
 
-from particlebed.conduction.multigrid import CompiledCSR, VCycle, csr_matvec
+from particlebed.conduction.multigrid import (
+    CompiledCSR,
+    RowBlocks,
+    VCycle,
+    block_gauss_seidel,
+    csr_matvec,
+)
 from particlebed.conduction.solver import classical_amg
 
 
@@ -74,3 +80,71 @@ def test_the_preconditioner_solves_with_cg():
     x, info = cg(A, b, rtol=1e-10, atol=0.0, M=classical_amg(A), maxiter=50)
     assert info == 0
     np.testing.assert_allclose(x, spsolve(A.tocsc(), b), rtol=1e-8)
+
+
+def _rs(A):
+    return pyamg.ruge_stuben_solver(
+        A,
+        strength=("classical", {"theta": 0.5}),
+        presmoother=("gauss_seidel", {"sweep": "forward"}),
+        postsmoother=("gauss_seidel", {"sweep": "backward"}),
+        max_coarse=50,
+    )
+
+
+@pytest.mark.parametrize("sweep", ["forward", "backward"])
+def test_one_block_is_pyamgs_gauss_seidel_to_the_bit(sweep):
+    A = _poisson()
+    rng = np.random.default_rng(7)
+    b, x0 = rng.random(A.shape[0]), rng.random(A.shape[0])
+    ours, theirs = x0.copy(), x0.copy()
+    block_gauss_seidel(CompiledCSR(A), ours, b, sweep == "forward", RowBlocks(np.zeros(A.shape[0])))
+    pyamg.relaxation.relaxation.gauss_seidel(A, theirs, b, sweep=sweep)
+    assert np.array_equal(ours, theirs)
+
+
+def test_slabs_split_the_rows_evenly_by_the_coordinate():
+    z = np.random.default_rng(8).random(1001)
+    blocks = RowBlocks.slabs(z, 2)
+    assert blocks.blocks == 2
+    assert abs(np.bincount(blocks.label)[0] - 500) <= 1
+    assert z[blocks.label == 0].max() < z[blocks.label == 1].min()
+    coarse = blocks.coarse(np.arange(1001) % 3 == 0)
+    np.testing.assert_array_equal(coarse.label, blocks.label[::3])
+
+
+def _grid_z(A):
+    """z of the rows of pyamg's poisson((18, 18, 18)) grid (x fastest)."""
+    return np.arange(A.shape[0]) // (18 * 18)
+
+
+def test_blocked_vcycle_is_symmetric_and_thread_independent(threads):
+    A = _poisson()
+    V = VCycle(_rs(A), RowBlocks.slabs(_grid_z(A), 2), block_min_rows=100)
+    assert sum(b is not None for b in V._blocks) >= 2  # blocked below the finest level too
+    rng = np.random.default_rng(9)
+    u, v = rng.random(A.shape[0]), rng.random(A.shape[0])
+    assert u @ (V @ v) == pytest.approx(v @ (V @ u), rel=1e-12)
+    numba.set_num_threads(1)
+    one = V @ u
+    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    assert np.array_equal(V @ u, one)
+
+
+def test_blocked_smoother_preconditions_cg_about_as_well():
+    """Slabs couple across one plane of nodes: CG needs at most two more iterations than with
+    pyamg's Gauss-Seidel, and reaches the direct solution."""
+    from scipy.sparse.linalg import cg, spsolve
+
+    A = _poisson()
+    b = np.ones(A.shape[0])
+    ml = _rs(A)
+    its = {}
+    for name, blocks in (("plain", None), ("slabs", RowBlocks.slabs(_grid_z(A), 2))):
+        count = []
+        M = VCycle(ml, blocks, block_min_rows=100).as_operator()
+        x, info = cg(A, b, rtol=1e-10, atol=0.0, M=M, callback=count.append)
+        assert info == 0
+        np.testing.assert_allclose(x, spsolve(A.tocsc(), b), rtol=1e-8)
+        its[name] = len(count)
+    assert its["slabs"] <= its["plain"] + 2

@@ -15,6 +15,14 @@ same result to the last bit, tested), with two differences in cost: its products
 :func:`csr_matvec`, and it skips the two residual norms that pyamg's ``solve`` computes around
 every cycle (two products with the finest matrix per application, 70 of 310 ms on the 4 D cube
 of the 330 um paper bed), which a preconditioner never uses.
+
+Gauss-Seidel, the other half, is sequential. :func:`block_gauss_seidel` sweeps fixed blocks of
+rows at once, one per thread, each seeing the others' values from before the sweep ("hybrid"
+Gauss-Seidel, as in hypre); with blocks that are slabs of the cube in z (:class:`RowBlocks`)
+only the rows along the slabs' common plane see the difference, and CG took as many
+iterations as with pyamg's Gauss-Seidel on the 4 D cube of the 330 um paper bed, at 33 instead
+of 43 ms per sweep of its finest level. The blocks do not depend on the number of threads, so
+neither does the result.
 """
 
 import numpy as np
@@ -30,6 +38,117 @@ def _csr_matvec(indptr, indices, data, x, out):  # pragma: no cover - compiled
         for k in range(indptr[i], indptr[i + 1]):
             s += data[k] * x[indices[k]]
         out[i] = s
+
+
+@njit(parallel=True, cache=True)
+def _block_gauss_seidel(indptr, indices, data, x, b, order, bounds, label, inner, forward):
+    # x_old: the values of the other blocks, as they were before the sweep
+    x_old = x.copy()
+    for blk in prange(bounds.size - 1):
+        lo, hi = bounds[blk], bounds[blk + 1]
+        for step in range(hi - lo):
+            i = order[lo + step] if forward else order[hi - 1 - step]
+            s = 0.0
+            diag = 0.0
+            if inner[i]:  # every column in this block (98 % of the rows of two slabs)
+                for k in range(indptr[i], indptr[i + 1]):
+                    j = indices[k]
+                    if j == i:
+                        diag = data[k]
+                    else:
+                        s += data[k] * x[j]
+            else:
+                for k in range(indptr[i], indptr[i + 1]):
+                    j = indices[k]
+                    if j == i:
+                        diag = data[k]
+                    elif label[j] == blk:
+                        s += data[k] * x[j]
+                    else:
+                        s += data[k] * x_old[j]
+            if diag != 0.0:
+                x[i] = (b[i] - s) / diag
+
+
+@njit(cache=True)
+def _inner_rows(indptr, indices, label):
+    """Rows whose columns are all in the row's own block."""
+    n = indptr.size - 1
+    out = np.ones(n, np.bool_)
+    for i in range(n):
+        for k in range(indptr[i], indptr[i + 1]):
+            if label[indices[k]] != label[i]:
+                out[i] = False
+                break
+    return out
+
+
+class RowBlocks:
+    """A partition of the rows into blocks (``label[i]`` the block of row i, 0..blocks-1),
+    each swept in increasing row order by :func:`block_gauss_seidel`."""
+
+    def __init__(self, label: np.ndarray) -> None:
+        self.label = np.ascontiguousarray(label, np.int32)
+        self.order = np.argsort(self.label, kind="stable").astype(np.int64)
+        counts = np.bincount(self.label, minlength=int(self.label.max(initial=0)) + 1)
+        self.bounds = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+
+    @property
+    def blocks(self) -> int:
+        return self.bounds.size - 1
+
+    @classmethod
+    def slabs(cls, coordinate: np.ndarray, blocks: int) -> "RowBlocks":
+        """``blocks`` slabs of equally many rows, by the rank of ``coordinate`` (e.g. the
+        nodes' z): blocks that touch only across a plane of nodes."""
+        rank = np.empty(coordinate.size, np.int64)
+        rank[np.argsort(coordinate, kind="stable")] = np.arange(coordinate.size)
+        return cls((rank * blocks) // max(coordinate.size, 1))
+
+    def coarse(self, splitting: np.ndarray) -> "RowBlocks":
+        """The blocks of a classical AMG coarse level: its rows are the C-points of this one
+        (``splitting`` True), in order, each in its fine row's block."""
+        return RowBlocks(self.label[np.asarray(splitting, bool)])
+
+
+def inner_rows(A: "CompiledCSR", blocks: RowBlocks) -> np.ndarray:
+    """The rows of A whose columns all lie in the row's own block (for
+    :func:`block_gauss_seidel`, which sweeps them without looking at the blocks)."""
+    return _inner_rows(A._indptr, A._indices, blocks.label)
+
+
+def block_gauss_seidel(
+    A: "CompiledCSR",
+    x: np.ndarray,
+    b: np.ndarray,
+    forward: bool,
+    blocks: RowBlocks,
+    inner: np.ndarray | None = None,
+) -> None:
+    """One Gauss-Seidel sweep of A x = b, in place, in the row ``blocks`` at once (forward or
+    backward within each block; a block sees the other blocks' x as they were before the
+    sweep: block Jacobi between blocks, "hybrid" Gauss-Seidel). Each block is swept by one
+    thread in a fixed order, so the result does not depend on the number of threads; one
+    block is pyamg's ``gauss_seidel`` to the last bit (tested). The backward sweep is the
+    forward one's adjoint, so a V-cycle with one before and the other after stays symmetric,
+    as CG needs. Blocks should be spatially compact (:meth:`RowBlocks.slabs`): blocks of
+    interleaved rows couple everywhere and smooth like Jacobi (65 CG iterations instead of 28
+    on a 4 D DEM cube with the mesh's own node order split in two halves). ``inner``:
+    :func:`inner_rows` of A and ``blocks``, computed if not given."""
+    if inner is None:
+        inner = inner_rows(A, blocks)
+    _block_gauss_seidel(
+        A._indptr,
+        A._indices,
+        A._data,
+        x,
+        b,
+        blocks.order,
+        blocks.bounds,
+        blocks.label,
+        inner,
+        forward,
+    )
 
 
 class CompiledCSR:
@@ -65,13 +184,30 @@ def csr_matvec(A: "CompiledCSR | sp.csr_matrix", x: np.ndarray) -> np.ndarray:
 
 class VCycle:
     """One V-cycle of the pyamg hierarchy ``ml`` (a ``MultilevelSolver``) from a zero initial
-    guess, as a preconditioner: ``M @ b``. The same numbers as ``ml.aspreconditioner("V")``
-    (pyamg's own smoothers and coarse solver), with compiled products and without pyamg's
-    residual norms. ``as_operator()`` gives the scipy LinearOperator for CG."""
+    guess, as a preconditioner: ``M @ b``. Without ``row_blocks`` the same numbers as
+    ``ml.aspreconditioner("V")`` (pyamg's own smoothers and coarse solver), with compiled
+    products and without pyamg's residual norms. With ``row_blocks`` (:class:`RowBlocks` of
+    the finest level, carried to the coarser levels through a classical hierarchy's C/F
+    splittings), the smoothers of the levels of at least ``block_min_rows`` rows are
+    :func:`block_gauss_seidel`, forward before the coarse correction and backward after (the
+    hierarchy must have been built with forward and backward Gauss-Seidel). ``as_operator()``
+    gives the scipy LinearOperator for CG."""
 
-    def __init__(self, ml) -> None:
+    def __init__(self, ml, row_blocks: RowBlocks | None = None, block_min_rows: int = 50_000):
         self.ml = ml
+        self.block_min_rows = block_min_rows
+        self._blocks: list[RowBlocks | None] = []  # per level, None: the level's own smoother
+        blocks = row_blocks
+        for level in ml.levels:
+            use = blocks is not None and blocks.blocks > 1 and level.A.shape[0] >= block_min_rows
+            self._blocks.append(blocks if use else None)
+            splitting = getattr(level, "splitting", None)
+            blocks = blocks.coarse(splitting) if use and splitting is not None else None
         self._A = [CompiledCSR(level.A) for level in ml.levels]
+        self._inner = [
+            None if blk is None else inner_rows(A, blk)
+            for A, blk in zip(self._A, self._blocks, strict=True)
+        ]
         self._R = [CompiledCSR(level.R) for level in ml.levels[:-1]]
         self._P = [CompiledCSR(level.P) for level in ml.levels[:-1]]
         self.shape = ml.levels[0].A.shape
@@ -87,7 +223,11 @@ class VCycle:
     def _cycle(self, lvl: int, x: np.ndarray, b: np.ndarray) -> None:
         """pyamg's ``MultilevelSolver.__solve`` for the V-cycle, step for step."""
         level = self.ml.levels[lvl]
-        level.presmoother(level.A, x, b)
+        blocked = self._blocks[lvl]
+        if blocked is not None:
+            block_gauss_seidel(self._A[lvl], x, b, True, blocked, self._inner[lvl])
+        else:
+            level.presmoother(level.A, x, b)
         residual = b - csr_matvec(self._A[lvl], x)
         coarse_b = csr_matvec(self._R[lvl], residual)
         coarse_x = np.zeros_like(coarse_b)
@@ -96,7 +236,10 @@ class VCycle:
         else:
             self._cycle(lvl + 1, coarse_x, coarse_b)
         x += csr_matvec(self._P[lvl], coarse_x)
-        level.postsmoother(level.A, x, b)
+        if blocked is not None:
+            block_gauss_seidel(self._A[lvl], x, b, False, blocked, self._inner[lvl])
+        else:
+            level.postsmoother(level.A, x, b)
 
     def as_operator(self) -> LinearOperator:
         return LinearOperator(self.shape, matvec=self.__matmul__, dtype=np.float64)

@@ -31,7 +31,7 @@ import scipy.sparse as sp
 from numba import njit
 
 from particlebed.conduction.mesh import CubeMesh
-from particlebed.conduction.multigrid import CompiledCSR, VCycle
+from particlebed.conduction.multigrid import CompiledCSR, RowBlocks, VCycle
 
 
 @dataclass(frozen=True)
@@ -103,11 +103,12 @@ class ConductionProblem:
     #: the size of the matrix).
     max_hierarchies = 3
     #: a stored AMG hierarchy preconditions a condition whose log10 coefficients (k_g / k_s,
-    #: interface conductance / k_s) are all within this of its own (a factor 10: with the
-    #: coarse space of the solid pieces, a hierarchy of a condition that far away costs 1-4
-    #: more CG iterations and saves a setup worth about 10, on the 4 D DEM cube of the 330 um
-    #: paper bed, BENCHMARKS.md)
-    reuse_within = 1.0
+    #: interface conductance or jump distance / k_s) are all within this of its own (a factor
+    #: 100: with the coarse space of the solid pieces, the hierarchy of 20 Torr preconditions
+    #: 760 Torr in 27 instead of 23 CG iterations and saves a set-up worth about 15; over the
+    #: paper's 21 conditions on the 4 D DEM cube of the 330 um paper bed 155 instead of 157 s,
+    #: k_sg within 9e-7 of a factor 10, BENCHMARKS.md)
+    reuse_within = 2.0
     #: CG preconditioner, a key of :data:`PRECONDITIONERS`.
     preconditioner = "classical"
     #: BLAS threads during CG (None: leave BLAS as it is).
@@ -146,7 +147,7 @@ class ConductionProblem:
             for _attempt in (0, 1):
                 if entry is None:
                     build = PRECONDITIONERS[self.preconditioner]
-                    entry = (Aff.shape[0], build(Aff), None, coeffs)
+                    entry = (Aff.shape[0], build(Aff, self._row_blocks(free)), None, coeffs)
                 it = 0
 
                 def count(_):
@@ -195,6 +196,13 @@ class ConductionProblem:
                 store.clear()
             else:
                 store.pop(key, None)
+
+    def _row_blocks(self, free: np.ndarray | None) -> RowBlocks | None:
+        """The smoother's blocks (:data:`SMOOTHER_BLOCKS`) on the ``free`` nodes: slabs in z."""
+        if free is None or SMOOTHER_BLOCKS < 2:
+            return None
+        pts = self.points_with_duplicates if free.size == self.n_total else self.mesh.points
+        return RowBlocks.slabs(pts[2][free], SMOOTHER_BLOCKS)
 
     def _piece_basis(self, free: np.ndarray) -> sp.csr_matrix:
         """Indicator columns of the solid pieces on the free nodes (free x pieces)."""
@@ -437,8 +445,8 @@ class ConductionProblem:
         it = 0
         if free.any():
             x0 = self._initial_guess(Aff, rhs, key)
-            # the hierarchy of a nearby condition (within a factor 2 in k_g/k_s and in the
-            # interface conductance) preconditions this one; far away it preconditions badly
+            # the hierarchy of a nearby condition (within reuse_within in log10 of k_g/k_s and
+            # of the interface conductance or jump distance) preconditions this one
             coeffs = np.log10([max(k_g / k_s, 1e-300), max((h or 0.0) / k_s, 1e-300)])
             x, it = self._cg(Aff, rhs, x0, rtol, key, coeffs, free)
             u[free] = x
@@ -674,14 +682,22 @@ def _balanced(A: sp.csr_matrix, M, Z: sp.csr_matrix):
     return LinearOperator(A.shape, matvec=apply, dtype=float)
 
 
-def classical_amg(A: sp.csr_matrix):
+#: Blocks of the Gauss-Seidel smoother on the finer levels of the classical AMG V-cycle
+#: (:func:`particlebed.conduction.multigrid.block_gauss_seidel`), slabs of the cube in z, each
+#: swept on its own thread. The number is fixed, not the machine's: the same preconditioner,
+#: and the same k, on any number of threads. 1: pyamg's Gauss-Seidel.
+SMOOTHER_BLOCKS = 2
+
+
+def classical_amg(A: sp.csr_matrix, row_blocks: RowBlocks | None = None):
     """Classical (Ruge-Stueben) AMG V-cycle for the SPD matrix ``A``: strength threshold 0.5,
     one forward Gauss-Seidel sweep before the coarse correction and one backward after (so the
-    cycle is symmetric, as CG needs). Over the paper's grid on a 330 um DEM cube it took half
-    the time of smoothed aggregation (BENCHMARKS.md). In double precision: a single-precision
-    hierarchy saved 20 % per CG iteration on the 4 D cube of the 330 um paper bed, but on the
-    first 5 D quick cube of that bed CG then did not converge in 2000 iterations at 27 C,
-    760 Torr (19 in double; BENCHMARKS.md)."""
+    cycle is symmetric, as CG needs), in the ``row_blocks`` at once on the levels of 50,000
+    rows or more (:class:`~particlebed.conduction.multigrid.VCycle`). Over the paper's grid on a
+    330 um DEM cube it took half the time of smoothed aggregation (BENCHMARKS.md). In double
+    precision: a single-precision hierarchy saved 20 % per CG iteration on the 4 D cube of the
+    330 um paper bed, but on the first 5 D quick cube of that bed CG then did not converge in
+    2000 iterations at 27 C, 760 Torr (19 in double; BENCHMARKS.md)."""
     import pyamg
 
     ml = pyamg.ruge_stuben_solver(
@@ -691,17 +707,18 @@ def classical_amg(A: sp.csr_matrix):
         postsmoother=("gauss_seidel", {"sweep": "backward"}),
         max_coarse=500,
     )
-    return VCycle(ml).as_operator()
+    return VCycle(ml, row_blocks).as_operator()
 
 
-def smoothed_aggregation_amg(A: sp.csr_matrix):
+def smoothed_aggregation_amg(A: sp.csr_matrix, row_blocks: RowBlocks | None = None):
     """pyamg's smoothed aggregation with its defaults (symmetric Gauss-Seidel): the solver's
-    first preconditioner, kept for comparison."""
+    first preconditioner, kept for comparison (``row_blocks`` is not used)."""
     import pyamg
 
     ml = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=500)
     return VCycle(ml).as_operator()
 
 
-#: CG preconditioners by name: each maps an SPD csr matrix to something CG can apply.
+#: CG preconditioners by name: each maps an SPD csr matrix (and the smoother's row blocks, or
+#: None) to something CG can apply.
 PRECONDITIONERS = {"classical": classical_amg, "smoothed_aggregation": smoothed_aggregation_amg}
