@@ -265,3 +265,35 @@ def test_written_heat_flux_is_continuous_through_a_rarefied_gap(tmp_path):
     # q = Q / 1 = k H dT per D; heat flows down, -z
     expected = -s.k_W_mK * mesh.edge_D / mesh.diameter_m
     np.testing.assert_allclose(qz, expected, rtol=1e-6)
+
+
+def test_knudsen_pattern_and_slots_are_scipys_on_any_thread_count():
+    """The compiled sparsity pattern equals scipy's (duplicates summed, indices sorted) and each
+    element's 16 slots point at its own node pairs, on one and two threads."""
+    import numba
+    import scipy.sparse as sp
+
+    from particlebed.conduction.knudsen_operator import _node_pattern, _slots
+
+    rng = np.random.default_rng(11)
+    n = 3000
+    tets = np.array([rng.choice(n, 4, replace=False) for _ in range(5000)]).T.astype(np.int64)
+    rows = np.repeat(tets, 4, axis=0).ravel()
+    cols = np.tile(tets, (4, 1)).ravel()
+    ref = sp.csr_matrix((np.ones(rows.size), (rows, cols)), shape=(n, n))
+    ref.sort_indices()
+    before = numba.get_num_threads()
+    try:
+        for threads in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
+            numba.set_num_threads(threads)
+            indptr, indices = _node_pattern(tets, n)
+            np.testing.assert_array_equal(indptr, ref.indptr)
+            np.testing.assert_array_equal(indices, ref.indices)
+            slots = _slots(tets.astype(np.int32), indptr, indices.astype(np.int32))
+            for a in range(4):
+                for b in range(4):
+                    s = slots[:, 4 * a + b]
+                    np.testing.assert_array_equal(indices[s], tets[b])
+                    assert np.all((s >= indptr[tets[a]]) & (s < indptr[tets[a] + 1]))
+    finally:
+        numba.set_num_threads(before)

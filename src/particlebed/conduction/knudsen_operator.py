@@ -15,7 +15,7 @@ element has its own exact weight: no pore-size classes, no interpolation.
 
 import numpy as np
 import scipy.sparse as sp
-from numba import njit
+from numba import njit, prange
 
 
 class KnudsenOperator:
@@ -105,9 +105,9 @@ def _weighted_stiffness(
 
 
 @njit(cache=True)
-def _node_pattern(tets: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """CSR pattern (indptr, sorted indices) of the node pairs that share an element of ``tets``
-    (4 x m) on ``n`` nodes."""
+def _incidence(tets: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(start, incident): the elements of node i are incident[start[i]:start[i + 1]], in
+    increasing order."""
     m = tets.shape[1]
     start = np.zeros(n + 1, np.int64)
     for e in range(m):
@@ -122,39 +122,57 @@ def _node_pattern(tets: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
             v = tets[a, e]
             incident[fill[v]] = e
             fill[v] += 1
-    seen = np.full(n, -1, np.int64)
-    indptr = np.zeros(n + 1, np.int64)
-    for i in range(n):  # row sizes
-        c = 0
-        for q in range(start[i], start[i + 1]):
-            for a in range(4):
-                v = tets[a, incident[q]]
-                if seen[v] != i:
-                    seen[v] = i
-                    c += 1
-        indptr[i + 1] = indptr[i] + c
+    return start, incident
+
+
+#: Fixed chunks of rows for the parallel passes of :func:`_node_pattern` (each with its own
+#: marker array; the pattern does not depend on how many threads run them).
+_PATTERN_CHUNKS = 8
+
+
+@njit(parallel=True, cache=True)
+def _node_pattern(tets: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """CSR pattern (indptr, sorted indices) of the node pairs that share an element of ``tets``
+    (4 x m) on ``n`` nodes. Rows in parallel, in fixed chunks: the same pattern on any number
+    of threads."""
+    start, incident = _incidence(tets, n)
+    chunks = _PATTERN_CHUNKS
+    sizes = np.zeros(n + 1, np.int64)
+    for ch in prange(chunks):
+        seen = np.full(n, -1, np.int64)
+        for i in range(ch * n // chunks, (ch + 1) * n // chunks):  # row sizes
+            c = 0
+            for q in range(start[i], start[i + 1]):
+                for a in range(4):
+                    v = tets[a, incident[q]]
+                    if seen[v] != i:
+                        seen[v] = i
+                        c += 1
+            sizes[i + 1] = c
+    indptr = np.cumsum(sizes)
     indices = np.empty(indptr[n], np.int64)
-    seen[:] = -1
-    for i in range(n):
-        c = indptr[i]
-        for q in range(start[i], start[i + 1]):
-            for a in range(4):
-                v = tets[a, incident[q]]
-                if seen[v] != i:
-                    seen[v] = i
-                    indices[c] = v
-                    c += 1
-        indices[indptr[i] : indptr[i + 1]] = np.sort(indices[indptr[i] : indptr[i + 1]])
+    for ch in prange(chunks):
+        seen = np.full(n, -1, np.int64)
+        for i in range(ch * n // chunks, (ch + 1) * n // chunks):
+            c = indptr[i]
+            for q in range(start[i], start[i + 1]):
+                for a in range(4):
+                    v = tets[a, incident[q]]
+                    if seen[v] != i:
+                        seen[v] = i
+                        indices[c] = v
+                        c += 1
+            indices[indptr[i] : indptr[i + 1]] = np.sort(indices[indptr[i] : indptr[i + 1]])
     return indptr, indices
 
 
-@njit(cache=True)
+@njit(parallel=True, cache=True)
 def _slots(tets: np.ndarray, indptr: np.ndarray, indices: np.ndarray) -> np.ndarray:
     """(m, 16) positions in the pattern of the local pairs (a, b), row-major, of each element
-    (32-bit: a pattern of up to 2^31 entries)."""
+    (32-bit: a pattern of up to 2^31 entries). Elements in parallel (each on its own)."""
     m = tets.shape[1]
     out = np.empty((m, 16), np.int32)
-    for e in range(m):
+    for e in prange(m):
         for a in range(4):
             row = tets[a, e]
             lo, hi = indptr[row], indptr[row + 1]
