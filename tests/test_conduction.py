@@ -267,3 +267,23 @@ def test_cg_that_does_not_converge_is_one_line_not_a_traceback(monkeypatch, caps
     assert main(argv) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "CG did not reach the relative residual" in err[0], err
+
+
+def test_free_block_is_scipys_slice_and_follows_a_new_pattern():
+    """The cached gather gives A[free][:, free] to the bit, for new values on the same pattern
+    and for a new pattern or a new set of free nodes."""
+    import scipy.sparse as sp
+
+    from particlebed.conduction.solver import ConductionProblem
+
+    rng = np.random.default_rng(0)
+    A = sp.random(600, 600, density=0.02, format="csr", random_state=1)
+    A = (A + A.T).tocsr()
+    free = rng.random(600) > 0.3
+    problem = ConductionProblem.__new__(ConductionProblem)  # only the cache is used
+    problem._free_positions = None
+    B = sp.random(600, 600, density=0.03, format="csr", random_state=2)
+    for M, f in ((A, free), (1.7 * A, free), ((A + B + B.T).tocsr(), free), (A, ~free)):
+        got, want = problem._free_block(M, f), M[f][:, f].tocsr()
+        for name in ("indptr", "indices", "data"):
+            assert np.array_equal(getattr(got, name), getattr(want, name))

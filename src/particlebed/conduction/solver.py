@@ -31,7 +31,7 @@ import scipy.sparse as sp
 from numba import njit
 
 from particlebed.conduction.mesh import CubeMesh
-from particlebed.conduction.multigrid import CompiledCSR, RowBlocks, VCycle
+from particlebed.conduction.multigrid import CompiledCSR, RowBlocks, VCycle, csr_matvec
 
 
 @dataclass(frozen=True)
@@ -89,6 +89,7 @@ class ConductionProblem:
         self._caps, self._caps_neck = cap_coupling_pair(mesh)
         self._inner: dict[int, tuple] = {}
         self._pieces: np.ndarray | None = None  # solid_pieces of the mesh, on first use
+        self._free_positions: tuple | None = None  # _free_block's positions, last pattern
         self.assembly_time_s = time.perf_counter() - t0
         # earlier solutions per key: their span gives the Galerkin initial guess of the next solve
         self._snapshots: dict[str, list[np.ndarray]] = {}
@@ -196,6 +197,29 @@ class ConductionProblem:
                 store.clear()
             else:
                 store.pop(key, None)
+
+    def _free_block(self, A: sp.csr_matrix, free: np.ndarray) -> sp.csr_matrix:
+        """A[free][:, free]. Its entries' positions in A are found with scipy's indexing once
+        per pattern of A and set of free nodes, then only gathered: a condition changes only
+        the values (0.7 of 0.75 s per condition on the 4 D cube of the 330 um paper bed)."""
+        cached = self._free_positions
+        same = (
+            cached is not None
+            and np.array_equal(cached[0], free)
+            and np.array_equal(cached[1], A.indptr)
+            and np.array_equal(cached[2], A.indices)
+        )
+        if not same:
+            positions = sp.csr_matrix(
+                (np.arange(1, A.nnz + 1, dtype=np.float64), A.indices, A.indptr), shape=A.shape
+            )
+            block = positions[free][:, free].tocsr()
+            take = (block.data - 1).astype(np.int32 if A.nnz < 2**31 else np.int64)
+            pattern = (block.indices, block.indptr, block.shape)
+            cached = (free.copy(), A.indptr.copy(), A.indices.copy(), take, pattern)
+            self._free_positions = cached
+        _, _, _, take, (indices, indptr, shape) = cached
+        return sp.csr_matrix((A.data[take], indices, indptr), shape=shape)
 
     def _row_blocks(self, free: np.ndarray | None) -> RowBlocks | None:
         """The smoother's blocks (:data:`SMOOTHER_BLOCKS`) on the ``free`` nodes: slabs in z."""
@@ -438,10 +462,8 @@ class ConductionProblem:
         fixed[bottom] = True
         fixed[top] = True
         free = active & ~fixed & (A.diagonal() != 0.0)  # nodes of no element drop out
-        A_free = A[free]
-        Aff = A_free[:, free].tocsr()
-        rhs = -(A_free @ np.where(fixed, u, 0.0))
-        del A_free
+        Aff = self._free_block(A, free)
+        rhs = -csr_matvec(A, np.where(fixed, u, 0.0))[free]
         it = 0
         if free.any():
             x0 = self._initial_guess(Aff, rhs, key)
