@@ -13,6 +13,7 @@ from particlebed.conduction.multigrid import (
     VCycle,
     block_gauss_seidel,
     csr_matvec,
+    slab_order,
 )
 from particlebed.conduction.solver import classical_amg
 
@@ -98,19 +99,29 @@ def test_one_block_is_pyamgs_gauss_seidel_to_the_bit(sweep):
     rng = np.random.default_rng(7)
     b, x0 = rng.random(A.shape[0]), rng.random(A.shape[0])
     ours, theirs = x0.copy(), x0.copy()
-    block_gauss_seidel(CompiledCSR(A), ours, b, sweep == "forward", RowBlocks(np.zeros(A.shape[0])))
+    block_gauss_seidel(CompiledCSR(A), ours, b, sweep == "forward", RowBlocks([0, A.shape[0]]))
     pyamg.relaxation.relaxation.gauss_seidel(A, theirs, b, sweep=sweep)
     assert np.array_equal(ours, theirs)
 
 
 def test_slabs_split_the_rows_evenly_by_the_coordinate():
     z = np.random.default_rng(8).random(1001)
-    blocks = RowBlocks.slabs(z, 2)
-    assert blocks.blocks == 2
-    assert abs(np.bincount(blocks.label)[0] - 500) <= 1
-    assert z[blocks.label == 0].max() < z[blocks.label == 1].min()
-    coarse = blocks.coarse(np.arange(1001) % 3 == 0)
-    np.testing.assert_array_equal(coarse.label, blocks.label[::3])
+    order, blocks = slab_order(z, 2)
+    assert blocks.blocks == 2 and blocks.rows == 1001
+    lo, hi = order[: blocks.bounds[1]], order[blocks.bounds[1] :]
+    assert abs(lo.size - 500) <= 1
+    assert z[lo].max() < z[hi].min()
+    assert np.all(np.diff(lo) > 0) and np.all(np.diff(hi) > 0)  # each slab in its own order
+    np.testing.assert_array_equal(np.sort(order), np.arange(1001))
+    splitting = np.arange(1001) % 3 == 0
+    coarse = blocks.coarse(splitting)
+    np.testing.assert_array_equal(coarse.bounds, [0, splitting[:501].sum(), splitting.sum()])
+    with pytest.raises(ValueError, match="bounds"):
+        RowBlocks([0, 5, 3])
+    with pytest.raises(ValueError, match="rows"):
+        block_gauss_seidel(
+            CompiledCSR(sp.eye(4, format="csr")), np.zeros(4), np.ones(4), True, RowBlocks([0, 3])
+        )
 
 
 def _grid_z(A):
@@ -120,7 +131,9 @@ def _grid_z(A):
 
 def test_blocked_vcycle_is_symmetric_and_thread_independent(threads):
     A = _poisson()
-    V = VCycle(_rs(A), RowBlocks.slabs(_grid_z(A), 2), block_min_rows=100)
+    order, blocks = slab_order(_grid_z(A), 2)
+    assert np.array_equal(order, np.arange(A.shape[0]))  # z rises with the row already
+    V = VCycle(_rs(A), blocks, block_min_rows=100)
     assert sum(b is not None for b in V._blocks) >= 2  # blocked below the finest level too
     rng = np.random.default_rng(9)
     u, v = rng.random(A.shape[0]), rng.random(A.shape[0])
@@ -140,7 +153,7 @@ def test_blocked_smoother_preconditions_cg_about_as_well():
     b = np.ones(A.shape[0])
     ml = _rs(A)
     its = {}
-    for name, blocks in (("plain", None), ("slabs", RowBlocks.slabs(_grid_z(A), 2))):
+    for name, blocks in (("plain", None), ("slabs", slab_order(_grid_z(A), 2)[1])):
         count = []
         M = VCycle(ml, blocks, block_min_rows=100).as_operator()
         x, info = cg(A, b, rtol=1e-10, atol=0.0, M=M, callback=count.append)

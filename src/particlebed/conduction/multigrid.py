@@ -18,11 +18,12 @@ of the 330 um paper bed), which a preconditioner never uses.
 
 Gauss-Seidel, the other half, is sequential. :func:`block_gauss_seidel` sweeps fixed blocks of
 rows at once, one per thread, each seeing the others' values from before the sweep ("hybrid"
-Gauss-Seidel, as in hypre); with blocks that are slabs of the cube in z (:class:`RowBlocks`)
-only the rows along the slabs' common plane see the difference, and CG took as many
-iterations as with pyamg's Gauss-Seidel on the 4 D cube of the 330 um paper bed, at 33 instead
-of 43 ms per sweep of its finest level. The blocks do not depend on the number of threads, so
-neither does the result.
+Gauss-Seidel, as in hypre); with blocks that are slabs of the cube in z (:func:`slab_order`,
+the rows renumbered slab by slab) only the rows along the slabs' common plane see the
+difference, and CG took as many
+iterations as with pyamg's Gauss-Seidel on the 4 D cube of the 330 um paper bed, at 26 instead
+of 44 ms per sweep of its finest level on two threads (51 ms on one). The blocks do not depend
+on the number of threads, so neither does the result.
 """
 
 import numpy as np
@@ -41,80 +42,102 @@ def _csr_matvec(indptr, indices, data, x, out):  # pragma: no cover - compiled
 
 
 @njit(parallel=True, cache=True)
-def _block_gauss_seidel(indptr, indices, data, x, b, order, bounds, label, inner, forward):
-    # x_old: the values of the other blocks, as they were before the sweep
-    x_old = x.copy()
+def _block_gauss_seidel(
+    indptr, indices, data, x, b, bounds, inner, halo, halo_at, forward
+):  # pragma: no cover - compiled
+    # the values other blocks read, as they were before the sweep
+    x_old = np.empty(halo.size)
+    for q in range(halo.size):
+        x_old[q] = x[halo[q]]
     for blk in prange(bounds.size - 1):
         lo, hi = bounds[blk], bounds[blk + 1]
         for step in range(hi - lo):
-            i = order[lo + step] if forward else order[hi - 1 - step]
+            i = lo + step if forward else hi - 1 - step
             s = 0.0
             diag = 0.0
+            k0, k1 = indptr[i], indptr[i + 1]
             if inner[i]:  # every column in this block (98 % of the rows of two slabs)
-                for k in range(indptr[i], indptr[i + 1]):
+                for k in range(k0, k1):
                     j = indices[k]
                     if j == i:
                         diag = data[k]
                     else:
                         s += data[k] * x[j]
             else:
-                for k in range(indptr[i], indptr[i + 1]):
+                for k in range(k0, k1):
                     j = indices[k]
                     if j == i:
                         diag = data[k]
-                    elif label[j] == blk:
+                    elif lo <= j < hi:
                         s += data[k] * x[j]
                     else:
-                        s += data[k] * x_old[j]
+                        s += data[k] * x_old[halo_at[j]]
             if diag != 0.0:
                 x[i] = (b[i] - s) / diag
 
 
 @njit(cache=True)
-def _inner_rows(indptr, indices, label):
-    """Rows whose columns are all in the row's own block."""
+def _block_plan(indptr, indices, bounds):  # pragma: no cover - compiled
     n = indptr.size - 1
-    out = np.ones(n, np.bool_)
-    for i in range(n):
-        for k in range(indptr[i], indptr[i + 1]):
-            if label[indices[k]] != label[i]:
-                out[i] = False
-                break
-    return out
+    inner = np.ones(n, np.bool_)
+    read = np.zeros(n, np.bool_)
+    for blk in range(bounds.size - 1):
+        lo, hi = bounds[blk], bounds[blk + 1]
+        for i in range(lo, hi):
+            for k in range(indptr[i], indptr[i + 1]):
+                j = indices[k]
+                if j < lo or j >= hi:
+                    inner[i] = False
+                    read[j] = True
+    halo = np.nonzero(read)[0]
+    halo_at = np.full(n, -1, np.int64)
+    for q in range(halo.size):
+        halo_at[halo[q]] = q
+    return inner, halo, halo_at
+
+
+def block_plan(A: "CompiledCSR", blocks: "RowBlocks") -> tuple:
+    """What :func:`block_gauss_seidel` needs to know of A and ``blocks``: the rows whose
+    columns all lie in their own block (swept without a test per column), and the rows that
+    other blocks read (the halo, copied before each sweep) with their place in that copy."""
+    return _block_plan(A._indptr, A._indices, blocks.bounds)
 
 
 class RowBlocks:
-    """A partition of the rows into blocks (``label[i]`` the block of row i, 0..blocks-1),
-    each swept in increasing row order by :func:`block_gauss_seidel`."""
+    """Blocks of consecutive rows: block k is rows ``bounds[k]`` to ``bounds[k + 1] - 1``."""
 
-    def __init__(self, label: np.ndarray) -> None:
-        self.label = np.ascontiguousarray(label, np.int32)
-        self.order = np.argsort(self.label, kind="stable").astype(np.int64)
-        counts = np.bincount(self.label, minlength=int(self.label.max(initial=0)) + 1)
-        self.bounds = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    def __init__(self, bounds: np.ndarray) -> None:
+        self.bounds = np.ascontiguousarray(bounds, np.int64)
+        if self.bounds.size < 2 or self.bounds[0] != 0 or np.any(np.diff(self.bounds) < 0):
+            raise ValueError(f"row block bounds must rise from 0, not {self.bounds}")
 
     @property
     def blocks(self) -> int:
         return self.bounds.size - 1
 
-    @classmethod
-    def slabs(cls, coordinate: np.ndarray, blocks: int) -> "RowBlocks":
-        """``blocks`` slabs of equally many rows, by the rank of ``coordinate`` (e.g. the
-        nodes' z): blocks that touch only across a plane of nodes."""
-        rank = np.empty(coordinate.size, np.int64)
-        rank[np.argsort(coordinate, kind="stable")] = np.arange(coordinate.size)
-        return cls((rank * blocks) // max(coordinate.size, 1))
+    @property
+    def rows(self) -> int:
+        return int(self.bounds[-1])
 
     def coarse(self, splitting: np.ndarray) -> "RowBlocks":
         """The blocks of a classical AMG coarse level: its rows are the C-points of this one
         (``splitting`` True), in order, each in its fine row's block."""
-        return RowBlocks(self.label[np.asarray(splitting, bool)])
+        c = np.concatenate([[0], np.cumsum(np.asarray(splitting, bool))])
+        return RowBlocks(c[self.bounds])
 
 
-def inner_rows(A: "CompiledCSR", blocks: RowBlocks) -> np.ndarray:
-    """The rows of A whose columns all lie in the row's own block (for
-    :func:`block_gauss_seidel`, which sweeps them without looking at the blocks)."""
-    return _inner_rows(A._indptr, A._indices, blocks.label)
+def slab_order(coordinate: np.ndarray, blocks: int) -> tuple[np.ndarray, RowBlocks]:
+    """(order, row blocks) of ``blocks`` slabs of equally many rows by the rank of
+    ``coordinate`` (e.g. the nodes' z): ``order`` lists the rows slab by slab (each slab's rows
+    in their own order), so that after renumbering by it each slab is a block of consecutive
+    rows, and two slabs touch only across a plane of nodes."""
+    n = coordinate.size
+    rank = np.empty(n, np.int64)
+    rank[np.argsort(coordinate, kind="stable")] = np.arange(n)
+    label = (rank * blocks) // max(n, 1)
+    order = np.argsort(label, kind="stable")
+    bounds = np.searchsorted(label[order], np.arange(blocks + 1))
+    return order, RowBlocks(bounds)
 
 
 def block_gauss_seidel(
@@ -123,7 +146,7 @@ def block_gauss_seidel(
     b: np.ndarray,
     forward: bool,
     blocks: RowBlocks,
-    inner: np.ndarray | None = None,
+    plan: tuple | None = None,
 ) -> None:
     """One Gauss-Seidel sweep of A x = b, in place, in the row ``blocks`` at once (forward or
     backward within each block; a block sees the other blocks' x as they were before the
@@ -131,23 +154,15 @@ def block_gauss_seidel(
     thread in a fixed order, so the result does not depend on the number of threads; one
     block is pyamg's ``gauss_seidel`` to the last bit (tested). The backward sweep is the
     forward one's adjoint, so a V-cycle with one before and the other after stays symmetric,
-    as CG needs. Blocks should be spatially compact (:meth:`RowBlocks.slabs`): blocks of
-    interleaved rows couple everywhere and smooth like Jacobi (65 CG iterations instead of 28
-    on a 4 D DEM cube with the mesh's own node order split in two halves). ``inner``:
-    :func:`inner_rows` of A and ``blocks``, computed if not given."""
-    if inner is None:
-        inner = inner_rows(A, blocks)
+    as CG needs. ``plan``: :func:`block_plan` of A and ``blocks`` (computed if not given).
+    Blocks should be spatially compact (:func:`slab_order`): blocks that
+    interleave in space couple everywhere and smooth like Jacobi (65 CG iterations instead of
+    28 on a 4 D DEM cube with the mesh's own node order split in two halves)."""
+    if blocks.rows != A.shape[0]:
+        raise ValueError(f"row blocks of {blocks.rows} rows for a matrix of {A.shape[0]}")
+    inner, halo, halo_at = block_plan(A, blocks) if plan is None else plan
     _block_gauss_seidel(
-        A._indptr,
-        A._indices,
-        A._data,
-        x,
-        b,
-        blocks.order,
-        blocks.bounds,
-        blocks.label,
-        inner,
-        forward,
+        A._indptr, A._indices, A._data, x, b, blocks.bounds, inner, halo, halo_at, forward
     )
 
 
@@ -187,10 +202,11 @@ class VCycle:
     guess, as a preconditioner: ``M @ b``. Without ``row_blocks`` the same numbers as
     ``ml.aspreconditioner("V")`` (pyamg's own smoothers and coarse solver), with compiled
     products and without pyamg's residual norms. With ``row_blocks`` (:class:`RowBlocks` of
-    the finest level, carried to the coarser levels through a classical hierarchy's C/F
-    splittings), the smoothers of the levels of at least ``block_min_rows`` rows are
-    :func:`block_gauss_seidel`, forward before the coarse correction and backward after (the
-    hierarchy must have been built with forward and backward Gauss-Seidel). ``as_operator()``
+    the finest level, e.g. from :func:`slab_order`, carried to the coarser levels through a
+    classical hierarchy's C/F splittings), the smoothers of the levels of at least
+    ``block_min_rows`` rows are :func:`block_gauss_seidel`, forward before the coarse
+    correction and backward after (the hierarchy must have been built with forward and
+    backward Gauss-Seidel). ``as_operator()``
     gives the scipy LinearOperator for CG."""
 
     def __init__(self, ml, row_blocks: RowBlocks | None = None, block_min_rows: int = 50_000):
@@ -204,8 +220,8 @@ class VCycle:
             splitting = getattr(level, "splitting", None)
             blocks = blocks.coarse(splitting) if use and splitting is not None else None
         self._A = [CompiledCSR(level.A) for level in ml.levels]
-        self._inner = [
-            None if blk is None else inner_rows(A, blk)
+        self._plans = [
+            None if blk is None else block_plan(A, blk)
             for A, blk in zip(self._A, self._blocks, strict=True)
         ]
         self._R = [CompiledCSR(level.R) for level in ml.levels[:-1]]
@@ -225,7 +241,7 @@ class VCycle:
         level = self.ml.levels[lvl]
         blocked = self._blocks[lvl]
         if blocked is not None:
-            block_gauss_seidel(self._A[lvl], x, b, True, blocked, self._inner[lvl])
+            block_gauss_seidel(self._A[lvl], x, b, True, blocked, self._plans[lvl])
         else:
             level.presmoother(level.A, x, b)
         residual = b - csr_matvec(self._A[lvl], x)
@@ -237,7 +253,7 @@ class VCycle:
             self._cycle(lvl + 1, coarse_x, coarse_b)
         x += csr_matvec(self._P[lvl], coarse_x)
         if blocked is not None:
-            block_gauss_seidel(self._A[lvl], x, b, False, blocked, self._inner[lvl])
+            block_gauss_seidel(self._A[lvl], x, b, False, blocked, self._plans[lvl])
         else:
             level.postsmoother(level.A, x, b)
 

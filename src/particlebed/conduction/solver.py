@@ -31,7 +31,13 @@ import scipy.sparse as sp
 from numba import njit
 
 from particlebed.conduction.mesh import CubeMesh
-from particlebed.conduction.multigrid import CompiledCSR, RowBlocks, VCycle, csr_matvec
+from particlebed.conduction.multigrid import (
+    CompiledCSR,
+    RowBlocks,
+    VCycle,
+    csr_matvec,
+    slab_order,
+)
 
 
 @dataclass(frozen=True)
@@ -90,6 +96,7 @@ class ConductionProblem:
         self._inner: dict[int, tuple] = {}
         self._pieces: np.ndarray | None = None  # solid_pieces of the mesh, on first use
         self._free_positions: tuple | None = None  # _free_block's positions, last pattern
+        self._slab_cache: tuple | None = None  # _slabs of the last set of free nodes
         self.assembly_time_s = time.perf_counter() - t0
         # earlier solutions per key: their span gives the Galerkin initial guess of the next solve
         self._snapshots: dict[str, list[np.ndarray]] = {}
@@ -127,6 +134,7 @@ class ConductionProblem:
         key: str,
         coeffs: np.ndarray,
         free: np.ndarray | None = None,
+        slabs: tuple[np.ndarray, RowBlocks] | None = None,
     ) -> tuple[np.ndarray, int]:
         """CG to the relative residual ``rtol`` from ``x0``, preconditioned by a stored
         hierarchy whose ``coeffs`` are within :attr:`reuse_within` of these, else by a new one
@@ -148,7 +156,8 @@ class ConductionProblem:
             for _attempt in (0, 1):
                 if entry is None:
                     build = PRECONDITIONERS[self.preconditioner]
-                    entry = (Aff.shape[0], build(Aff, self._row_blocks(free)), None, coeffs)
+                    blocks = None if slabs is None else slabs[1]
+                    entry = (Aff.shape[0], build(Aff, blocks), None, coeffs)
                 it = 0
 
                 def count(_):
@@ -159,7 +168,8 @@ class ConductionProblem:
                 limit = 2 * entry[2] + 20 if reused else 2000
                 M = entry[1]
                 if self.coarse_space == "solids" and free is not None:
-                    M = _balanced(Aff, M, self._piece_basis(free))
+                    Z = self._piece_basis(free)
+                    M = _balanced(Aff, M, Z if slabs is None else Z[slabs[0]])
                 x, info = cg(
                     A_op, rhs, x0=x0, rtol=rtol, atol=0.0, M=M, maxiter=limit, callback=count
                 )
@@ -198,35 +208,48 @@ class ConductionProblem:
             else:
                 store.pop(key, None)
 
-    def _free_block(self, A: sp.csr_matrix, free: np.ndarray) -> sp.csr_matrix:
-        """A[free][:, free]. Its entries' positions in A are found with scipy's indexing once
-        per pattern of A and set of free nodes, then only gathered: a condition changes only
-        the values (0.7 of 0.75 s per condition on the 4 D cube of the 330 um paper bed)."""
+    def _free_block(
+        self, A: sp.csr_matrix, free: np.ndarray, order: np.ndarray | None = None
+    ) -> sp.csr_matrix:
+        """A[free][:, free], its rows and columns renumbered by ``order`` if given. Its
+        entries' positions in A are found with scipy's indexing once per pattern of A and set
+        of free nodes, then only gathered: a condition changes only the values (0.7 of 0.75 s
+        per condition on the 4 D cube of the 330 um paper bed)."""
         cached = self._free_positions
         same = (
             cached is not None
             and np.array_equal(cached[0], free)
             and np.array_equal(cached[1], A.indptr)
             and np.array_equal(cached[2], A.indices)
+            and (cached[5] is None if order is None else np.array_equal(cached[5], order))
         )
         if not same:
             positions = sp.csr_matrix(
                 (np.arange(1, A.nnz + 1, dtype=np.float64), A.indices, A.indptr), shape=A.shape
             )
             block = positions[free][:, free].tocsr()
+            if order is not None:
+                block = block[order][:, order].tocsr()
             take = (block.data - 1).astype(np.int32 if A.nnz < 2**31 else np.int64)
             pattern = (block.indices, block.indptr, block.shape)
-            cached = (free.copy(), A.indptr.copy(), A.indices.copy(), take, pattern)
+            kept = None if order is None else order.copy()
+            cached = (free.copy(), A.indptr.copy(), A.indices.copy(), take, pattern, kept)
             self._free_positions = cached
-        _, _, _, take, (indices, indptr, shape) = cached
+        _, _, _, take, (indices, indptr, shape), _ = cached
         return sp.csr_matrix((A.data[take], indices, indptr), shape=shape)
 
-    def _row_blocks(self, free: np.ndarray | None) -> RowBlocks | None:
-        """The smoother's blocks (:data:`SMOOTHER_BLOCKS`) on the ``free`` nodes: slabs in z."""
-        if free is None or SMOOTHER_BLOCKS < 2:
+    def _slabs(self, free: np.ndarray) -> tuple[np.ndarray, RowBlocks] | None:
+        """The free nodes renumbered slab by slab (:data:`SMOOTHER_BLOCKS` slabs in z) and the
+        slabs as blocks of consecutive rows, for the V-cycle's block Gauss-Seidel; None with
+        one block. Kept for the last set of free nodes."""
+        if SMOOTHER_BLOCKS < 2:
             return None
+        if self._slab_cache is not None and np.array_equal(self._slab_cache[0], free):
+            return self._slab_cache[1]
         pts = self.points_with_duplicates if free.size == self.n_total else self.mesh.points
-        return RowBlocks.slabs(pts[2][free], SMOOTHER_BLOCKS)
+        slabs = slab_order(pts[2][free], SMOOTHER_BLOCKS)
+        self._slab_cache = (free.copy(), slabs)
+        return slabs
 
     def _piece_basis(self, free: np.ndarray) -> sp.csr_matrix:
         """Indicator columns of the solid pieces on the free nodes (free x pieces)."""
@@ -462,16 +485,27 @@ class ConductionProblem:
         fixed[bottom] = True
         fixed[top] = True
         free = active & ~fixed & (A.diagonal() != 0.0)  # nodes of no element drop out
-        Aff = self._free_block(A, free)
+        # the free nodes renumbered slab by slab for the smoother (CG's own numbering; the
+        # earlier solutions of the initial guess are kept in it)
+        slabs = self._slabs(free) if free.any() else None
+        order = None if slabs is None else slabs[0]
+        Aff = self._free_block(A, free, order)
         rhs = -csr_matvec(A, np.where(fixed, u, 0.0))[free]
+        if order is not None:
+            rhs = rhs[order]
         it = 0
         if free.any():
             x0 = self._initial_guess(Aff, rhs, key)
             # the hierarchy of a nearby condition (within reuse_within in log10 of k_g/k_s and
             # of the interface conductance or jump distance) preconditions this one
             coeffs = np.log10([max(k_g / k_s, 1e-300), max((h or 0.0) / k_s, 1e-300)])
-            x, it = self._cg(Aff, rhs, x0, rtol, key, coeffs, free)
-            u[free] = x
+            x, it = self._cg(Aff, rhs, x0, rtol, key, coeffs, free, slabs)
+            if order is None:
+                u[free] = x
+            else:
+                u_free = np.empty_like(x)
+                u_free[order] = x
+                u[free] = u_free
             snaps = self._snapshots_of(key, x.size)
             self._snapshots[key] = (snaps + [x])[max(0, len(snaps) + 1 - self.max_snapshots) :]
         r = A @ u
