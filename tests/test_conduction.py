@@ -287,3 +287,7 @@ def test_free_block_is_scipys_slice_and_follows_a_new_pattern():
         got, want = problem._free_block(M, f), M[f][:, f].tocsr()
         for name in ("indptr", "indices", "data"):
             assert np.array_equal(getattr(got, name), getattr(want, name))
+    order = rng.permutation(int(free.sum()))  # renumbered: the permuted block
+    want = A[free][:, free][order][:, order].toarray()
+    assert np.array_equal(problem._free_block(A, free, order).toarray(), want)
+    assert np.array_equal(problem._free_block(1.5 * A, free, order).toarray(), 1.5 * want)

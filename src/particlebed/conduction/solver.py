@@ -212,30 +212,27 @@ class ConductionProblem:
         self, A: sp.csr_matrix, free: np.ndarray, order: np.ndarray | None = None
     ) -> sp.csr_matrix:
         """A[free][:, free], its rows and columns renumbered by ``order`` if given. Its
-        entries' positions in A are found with scipy's indexing once per pattern of A and set
-        of free nodes, then only gathered: a condition changes only the values (0.7 of 0.75 s
-        per condition on the 4 D cube of the 330 um paper bed)."""
+        entries' positions in A are found with scipy's indexing once per pattern of A, set of
+        free nodes and order, then only gathered: a condition changes only the values (0.7 of
+        0.75 s per condition on the 4 D cube of the 330 um paper bed). The pattern is compared
+        by its digest (memory: no copy of it is kept)."""
+        import hashlib
+
+        rows = np.nonzero(free)[0] if order is None else np.nonzero(free)[0][order]
+        digest = hashlib.blake2b(A.indptr.tobytes(), digest_size=16)
+        digest.update(A.indices.tobytes())
+        digest.update(rows.tobytes())
+        key = (A.shape, A.nnz, digest.digest())
         cached = self._free_positions
-        same = (
-            cached is not None
-            and np.array_equal(cached[0], free)
-            and np.array_equal(cached[1], A.indptr)
-            and np.array_equal(cached[2], A.indices)
-            and (cached[5] is None if order is None else np.array_equal(cached[5], order))
-        )
-        if not same:
+        if cached is None or cached[0] != key:
             positions = sp.csr_matrix(
                 (np.arange(1, A.nnz + 1, dtype=np.float64), A.indices, A.indptr), shape=A.shape
             )
-            block = positions[free][:, free].tocsr()
-            if order is not None:
-                block = block[order][:, order].tocsr()
+            block = positions[rows][:, rows].tocsr()
             take = (block.data - 1).astype(np.int32 if A.nnz < 2**31 else np.int64)
-            pattern = (block.indices, block.indptr, block.shape)
-            kept = None if order is None else order.copy()
-            cached = (free.copy(), A.indptr.copy(), A.indices.copy(), take, pattern, kept)
+            cached = (key, take, block.indices, block.indptr, block.shape)
             self._free_positions = cached
-        _, _, _, take, (indices, indptr, shape), _ = cached
+        _, take, indices, indptr, shape = cached
         return sp.csr_matrix((A.data[take], indices, indptr), shape=shape)
 
     def _slabs(self, free: np.ndarray) -> tuple[np.ndarray, RowBlocks] | None:
