@@ -20,10 +20,10 @@ Gauss-Seidel, the other half, is sequential. :func:`block_gauss_seidel` sweeps f
 rows at once, one per thread, each seeing the others' values from before the sweep ("hybrid"
 Gauss-Seidel, as in hypre); with blocks that are slabs of the cube in z (:func:`slab_order`,
 the rows renumbered slab by slab) only the rows along the slabs' common plane see the
-difference, and CG took as many
-iterations as with pyamg's Gauss-Seidel on the 4 D cube of the 330 um paper bed, at 26 instead
-of 44 ms per sweep of its finest level on two threads (51 ms on one). The blocks do not depend
-on the number of threads, so neither does the result.
+difference, and CG took as many iterations as with pyamg's Gauss-Seidel on the 4 D cube of the
+330 um paper bed, at 27 instead of 42 ms per sweep of its finest level on two threads (52 ms on
+one; benchmarks/solver_kernels.py). The blocks do not depend on the number of threads, so
+neither does the result.
 """
 
 import numpy as np
@@ -155,9 +155,9 @@ def block_gauss_seidel(
     block is pyamg's ``gauss_seidel`` to the last bit (tested). The backward sweep is the
     forward one's adjoint, so a V-cycle with one before and the other after stays symmetric,
     as CG needs. ``plan``: :func:`block_plan` of A and ``blocks`` (computed if not given).
-    Blocks should be spatially compact (:func:`slab_order`): blocks that
-    interleave in space couple everywhere and smooth like Jacobi (65 CG iterations instead of
-    28 on a 4 D DEM cube with the mesh's own node order split in two halves)."""
+    Blocks should be spatially compact (:func:`slab_order`): blocks that interleave in space
+    couple everywhere and smooth like Jacobi (65 CG iterations instead of 28 on a 4 D DEM cube
+    with the mesh's own node order split in two halves)."""
     if blocks.rows != A.shape[0]:
         raise ValueError(f"row blocks of {blocks.rows} rows for a matrix of {A.shape[0]}")
     inner, halo, halo_at = block_plan(A, blocks) if plan is None else plan
@@ -171,9 +171,7 @@ class CompiledCSR:
     the V-cycle; ``matrix`` is the scipy matrix itself (shared, not copied)."""
 
     def __init__(self, matrix: sp.csr_matrix) -> None:
-        A = matrix if sp.isspmatrix_csr(matrix) or isinstance(matrix, sp.csr_array) else None
-        if A is None:
-            A = sp.csr_matrix(matrix)
+        A = matrix if sp.issparse(matrix) and matrix.format == "csr" else sp.csr_matrix(matrix)
         self.matrix = A
         self.shape = A.shape
         unsigned = {np.dtype(np.int32): np.uint32, np.dtype(np.int64): np.uint64}

@@ -199,14 +199,18 @@ class ConductionProblem:
         return np.where(self.mesh.solid, k_s, k_g)
 
     def forget(self, key: str | None = None) -> None:
-        """Drop the AMG hierarchies and earlier solutions of ``key`` (all keys if None; memory:
-        a hierarchy is about the size of the matrix), e.g. after a solve that is not repeated
-        or before the fields are written. Later solves build what they need again."""
+        """Drop the AMG hierarchies and earlier solutions of ``key`` (all keys if None, and
+        then the free block's cached positions too; memory: a hierarchy is about the size of
+        the matrix), e.g. after a solve that is not repeated or before the fields are written.
+        Later solves build what they need again."""
         for store in (self._amg, self._snapshots):
             if key is None:
                 store.clear()
             else:
                 store.pop(key, None)
+        if key is None:
+            self._free_positions = None
+            self._slab_cache = None
 
     def _free_block(
         self, A: sp.csr_matrix, free: np.ndarray, order: np.ndarray | None = None
