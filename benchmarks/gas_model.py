@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from particlebed.conduction.geometry import cube_from_packing, lattice_cube
+from _cube import add_cube_arguments, cube_from_arguments
 from particlebed.conduction.mesh import RESOLUTIONS, build_mesh
 from particlebed.conduction.solver import ConductionProblem
 from particlebed.conduction.study import gas_pore_size
@@ -27,24 +27,13 @@ TORR = 101325 / 760
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--structure", default="sc")
-    ap.add_argument("--diameter", type=float, default=330e-6)
-    ap.add_argument("--packing")
-    ap.add_argument("--edge", type=float, default=4.0)
-    ap.add_argument("--resolution", default="default")
+    add_cube_arguments(ap)
     ap.add_argument("--temperatures-C", type=float, nargs="+", default=[27.0, 300.0, 700.0])
     ap.add_argument("--pressures-torr", type=float, nargs="+", default=[20.0, 100.0, 760.0])
     args = ap.parse_args()
     mat = load_material("silica")
     t0 = time.perf_counter()
-    if args.packing:
-        from particlebed.io.packing import read_packing
-
-        geom = cube_from_packing(read_packing(args.packing), mat, edge_D=args.edge)
-        label = f"DEM cube {args.edge:g} D of {args.packing}"
-    else:
-        geom = lattice_cube(args.structure, args.diameter, mat, n_cells=1)
-        label = f"{args.structure} cell, D = {args.diameter * 1e6:.0f} um"
+    geom, label = cube_from_arguments(args, mat)
     mesh = build_mesh(geom, RESOLUTIONS[args.resolution])
     t_mesh = time.perf_counter() - t0
     t0 = time.perf_counter()

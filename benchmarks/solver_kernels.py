@@ -21,7 +21,7 @@ import numba
 import numpy as np
 import pyamg
 
-from particlebed.conduction.geometry import cube_from_packing, lattice_cube
+from _cube import add_cube_arguments, cube_from_arguments
 from particlebed.conduction.mesh import RESOLUTIONS, build_mesh
 from particlebed.conduction.multigrid import (
     CompiledCSR,
@@ -49,22 +49,11 @@ def _ms(f, repeat: int) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--structure", default="sc")
-    ap.add_argument("--diameter", type=float, default=330e-6)
-    ap.add_argument("--packing")
-    ap.add_argument("--edge", type=float, default=4.0)
-    ap.add_argument("--resolution", default="default")
+    add_cube_arguments(ap)
     ap.add_argument("--repeat", type=int, default=10)
     args = ap.parse_args()
     mat = load_material("silica")
-    if args.packing:
-        from particlebed.io.packing import read_packing
-
-        geom = cube_from_packing(read_packing(args.packing), mat, edge_D=args.edge)
-        label = f"DEM cube {args.edge:g} D of {args.packing}"
-    else:
-        geom = lattice_cube(args.structure, args.diameter, mat, n_cells=1)
-        label = f"{args.structure} cell, D = {args.diameter * 1e6:.0f} um"
+    geom, label = cube_from_arguments(args, mat)
     mesh = build_mesh(geom, RESOLUTIONS[args.resolution])
     problem = ConductionProblem(mesh, pore_size_D=gas_pore_size(geom, mesh))
     tm = 300.15 + 0.5

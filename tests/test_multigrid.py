@@ -7,6 +7,7 @@ import pyamg
 import pytest
 import scipy.sparse as sp
 
+from particlebed.conduction import multigrid
 from particlebed.conduction.multigrid import (
     CompiledCSR,
     RowBlocks,
@@ -38,6 +39,10 @@ def test_product_is_scipys_to_the_bit(threads):
     assert np.array_equal(CompiledCSR(A) @ x, A @ x)
     A64 = sp.csr_matrix((A.data, A.indices.astype(np.int64), A.indptr.astype(np.int64)), A.shape)
     assert np.array_equal(csr_matvec(A64, x), A @ x)
+    big = sp.random(3000, 3000, density=0.03, format="csr", random_state=5)  # the parallel path
+    assert big.nnz >= multigrid.PARALLEL_MIN_NNZ
+    y = rng.standard_normal(3000)
+    assert np.array_equal(csr_matvec(big, y), big @ y)
 
 
 def test_product_checks_the_vector_length():

@@ -41,6 +41,21 @@ def _csr_matvec(indptr, indices, data, x, out):  # pragma: no cover - compiled
         out[i] = s
 
 
+@njit(cache=True)
+def _csr_matvec_serial(indptr, indices, data, x, out):  # pragma: no cover - compiled
+    for i in range(indptr.size - 1):
+        s = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            s += data[k] * x[indices[k]]
+        out[i] = s
+
+
+#: Matrices with fewer entries are multiplied on one thread: waking the others costs more
+#: than they save (a V-cycle of a quick SC cell took 1.2 instead of 0.6 ms on two threads).
+#: Both paths sum each row in the same order, so the product is the same either way.
+PARALLEL_MIN_NNZ = 200_000
+
+
 @njit(parallel=True, cache=True)
 def _block_gauss_seidel(
     indptr, indices, data, x, b, bounds, inner, halo, halo_at, forward
@@ -191,7 +206,8 @@ def csr_matvec(A: "CompiledCSR | sp.csr_matrix", x: np.ndarray) -> np.ndarray:
     if x.shape != (C.shape[1],):
         raise ValueError(f"x has shape {x.shape}, the matrix {C.shape}")
     out = np.empty(C.shape[0])
-    _csr_matvec(C._indptr, C._indices, C._data, x, out)
+    product = _csr_matvec if C._data.size >= PARALLEL_MIN_NNZ else _csr_matvec_serial
+    product(C._indptr, C._indices, C._data, x, out)
     return out
 
 
