@@ -41,8 +41,9 @@ NUMERICS = {
     "mesh": 6,
     # 2: every gas element at its own Knudsen weight (no pore-size classes: k_sg -5e-4..+3e-4),
     # CG balanced with the solid pieces' coarse space, rtol 1e-7
-    # 3: the V-cycle's Gauss-Seidel in two slabs at once, hierarchies reused within a factor
-    # 100 (k_sg moves by up to 9e-7)
+    # 3: the V-cycle's Gauss-Seidel in two slabs at once (CG numbers the free nodes slab by
+    # slab), hierarchies reused within a factor 100 (k_sg moved by up to 1.9e-6 over the full
+    # grid, 4.4e-6 over --quick)
     "case": 3,
     # the DEM bed's thermal network in a study (particlebed.network; study.network_case_key):
     # raise it with any change of the network's physics or solver that alters its numbers
