@@ -352,14 +352,16 @@ def _run_tasks(tasks, workers, dask_address, progress, pour_first=False) -> tupl
             int(workers), mp_context=spawn, initializer=_one_thread_worker
         ) as pool:
             while pours or runs or running:
-                while len(running) < workers and (pours or any(ready(t) for t in runs)):
+                while len(running) < workers:
                     if pours:
                         t = pours.pop(0)
                         running[pool.submit(pour_task, t)] = ("pour", t)
-                    else:
-                        t = next(t for t in runs if ready(t))
-                        runs.remove(t)
-                        running[pool.submit(run_task, t)] = ("run", t)
+                        continue
+                    t = next((t for t in runs if ready(t)), None)
+                    if t is None:  # what is left waits for its pour
+                        break
+                    runs.remove(t)
+                    running[pool.submit(run_task, t)] = ("run", t)
                 finished, _ = wait(running, return_when=FIRST_COMPLETED)
                 for fut in finished:
                     kind, t = running.pop(fut)
