@@ -32,22 +32,26 @@ from numba import njit, prange
 from scipy.sparse.linalg import LinearOperator
 
 
+@njit(cache=True)
+def _rows_product(indptr, indices, data, x, out, lo, hi):  # pragma: no cover - compiled
+    for i in range(lo, hi):
+        s = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            s += data[k] * x[indices[k]]
+        out[i] = s
+
+
+#: Fixed chunks of rows that :func:`_csr_matvec` hands to numba's threads.
+_PRODUCT_CHUNKS = 64
+
+
 @njit(parallel=True, cache=True)
 def _csr_matvec(indptr, indices, data, x, out):  # pragma: no cover - compiled
-    for i in prange(indptr.size - 1):
-        s = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            s += data[k] * x[indices[k]]
-        out[i] = s
-
-
-@njit(cache=True)
-def _csr_matvec_serial(indptr, indices, data, x, out):  # pragma: no cover - compiled
-    for i in range(indptr.size - 1):
-        s = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            s += data[k] * x[indices[k]]
-        out[i] = s
+    n = indptr.size - 1
+    for c in prange(_PRODUCT_CHUNKS):
+        _rows_product(
+            indptr, indices, data, x, out, c * n // _PRODUCT_CHUNKS, (c + 1) * n // _PRODUCT_CHUNKS
+        )
 
 
 #: Matrices with fewer entries are multiplied on one thread: waking the others costs more
@@ -206,8 +210,10 @@ def csr_matvec(A: "CompiledCSR | sp.csr_matrix", x: np.ndarray) -> np.ndarray:
     if x.shape != (C.shape[1],):
         raise ValueError(f"x has shape {x.shape}, the matrix {C.shape}")
     out = np.empty(C.shape[0])
-    product = _csr_matvec if C._data.size >= PARALLEL_MIN_NNZ else _csr_matvec_serial
-    product(C._indptr, C._indices, C._data, x, out)
+    if C._data.size >= PARALLEL_MIN_NNZ:
+        _csr_matvec(C._indptr, C._indices, C._data, x, out)
+    else:
+        _rows_product(C._indptr, C._indices, C._data, x, out, 0, C.shape[0])
     return out
 
 
@@ -220,12 +226,10 @@ class VCycle:
     classical hierarchy's C/F splittings), the smoothers of the levels of at least
     ``block_min_rows`` rows are :func:`block_gauss_seidel`, forward before the coarse
     correction and backward after (the hierarchy must have been built with forward and
-    backward Gauss-Seidel). ``as_operator()``
-    gives the scipy LinearOperator for CG."""
+    backward Gauss-Seidel). ``as_operator()`` gives the scipy LinearOperator for CG."""
 
     def __init__(self, ml, row_blocks: RowBlocks | None = None, block_min_rows: int = 50_000):
         self.ml = ml
-        self.block_min_rows = block_min_rows
         self._blocks: list[RowBlocks | None] = []  # per level, None: the level's own smoother
         blocks = row_blocks
         for level in ml.levels:
