@@ -242,14 +242,15 @@ class ConductionProblem:
     def _slabs(self, free: np.ndarray) -> tuple[np.ndarray, RowBlocks] | None:
         """The free nodes renumbered slab by slab (:data:`SMOOTHER_BLOCKS` slabs in z) and the
         slabs as blocks of consecutive rows, for the V-cycle's block Gauss-Seidel; None with
-        one block. Kept for the last set of free nodes."""
+        one block. Kept for the last set of free nodes and number of slabs."""
         if SMOOTHER_BLOCKS < 2:
             return None
-        if self._slab_cache is not None and np.array_equal(self._slab_cache[0], free):
-            return self._slab_cache[1]
+        cached = self._slab_cache
+        if cached is not None and cached[0] == SMOOTHER_BLOCKS and np.array_equal(cached[1], free):
+            return cached[2]
         pts = self.points_with_duplicates if free.size == self.n_total else self.mesh.points
         slabs = slab_order(pts[2][free], SMOOTHER_BLOCKS)
-        self._slab_cache = (free.copy(), slabs)
+        self._slab_cache = (SMOOTHER_BLOCKS, free.copy(), slabs)
         return slabs
 
     def _piece_basis(self, free: np.ndarray) -> sp.csr_matrix:
