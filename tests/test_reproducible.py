@@ -120,3 +120,110 @@ def test_a_failure_in_the_forked_surface_half_is_a_mesh_error(monkeypatch):
     geom = lattice_cube("sc", 330e-6, silica(), 1)
     with pytest.raises(M.MeshError, match="no mesh for surface"):
         M.build_mesh(geom, M.RESOLUTIONS["quick"].scaled(4.0), processes=2)
+
+
+def _sc_block():
+    from particlebed.conduction.geometry import lattice_cube
+    from particlebed.physics.solid import silica
+
+    return lattice_cube("sc", 330e-6, silica(), 2)  # 2 x 2 x 2 cells: a cube of 2 D less 1e-5
+
+
+def test_split_cube_in_one_or_two_processes_gives_the_same_conforming_mesh(monkeypatch):
+    """A cube of 2 D or more is split at a plane and its halves meshed in two processes: on
+    two at once or one after the other, the same mesh, node for node; every inner triangle is
+    shared by exactly two tetrahedra (the halves meet without a seam), the volumes fill the
+    cube less the contacts' cylinders, as the whole mesh's do."""
+    from particlebed.conduction import mesh as M
+
+    monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1.5)
+    geom = _sc_block()
+    res = M.RESOLUTIONS["quick"].scaled(2.0)
+    calls = []
+    split = M._generate_split
+    monkeypatch.setattr(M, "_generate_split", lambda *a: calls.append(1) or split(*a))
+    one, two = (M.build_mesh(geom, res, processes=p) for p in (1, 2))
+    assert len(calls) == 2
+    assert np.array_equal(one.tets, two.tets) and np.array_equal(one.points, two.points)
+    assert np.array_equal(one.interface, two.interface)
+    assert np.array_equal(one.cap_triangles, two.cap_triangles)
+    monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1e9)
+    whole = M.build_mesh(geom, res)
+    assert len(calls) == 2
+
+    def faces(m):
+        t = m.tets
+        f = np.sort(np.hstack([t[[0, 1, 2]], t[[0, 1, 3]], t[[0, 2, 3]], t[[1, 2, 3]]]).T, 1)
+        _, counts = np.unique(f, axis=0, return_counts=True)
+        return counts
+
+    def volume(m):
+        p, t = m.points, m.tets
+        a, b, c, d = (p[:, t[k]] for k in range(4))
+        return np.abs(np.einsum("ij,ij->j", np.cross(b - a, c - a, axis=0), d - a)).sum() / 6
+
+    for m in (one, whole):
+        assert faces(m).max() == 2
+    # the triangles seen once lie on the cube's faces and the cylinders: as many either way,
+    # give or take the cube faces' triangles that the plane's curves add
+    once = [int(np.sum(faces(m) == 1)) for m in (one, whole)]
+    assert abs(once[0] - once[1]) < 0.05 * once[1]
+    assert volume(one) == pytest.approx(volume(whole), rel=1e-4)
+    assert one.n_links == whole.n_links > 0
+    # and k differs by what another mesh of the same resolution gives (0.08 % / 0.002 % here)
+    from particlebed.conduction.study import cube_conductivity
+    from particlebed.physics.solid import silica
+
+    k = [
+        cube_conductivity(geom, silica(), "N2", (300.15,), (101325.0,), mesh=m)[0].cases[0]
+        for m in (one, whole)
+    ]
+    assert k[0].k_sg_W_mK == pytest.approx(k[1].k_sg_W_mK, rel=5e-3)
+    assert k[0].k_s_W_mK == pytest.approx(k[1].k_s_W_mK, rel=1e-3)
+
+
+def test_split_cube_with_halves_that_do_not_fit_is_meshed_whole(monkeypatch, capsys):
+    """If the two halves' meshes of a face on the plane differ, the cube is meshed whole
+    (said on stderr): the mesh is the one meshed whole from the start."""
+    from particlebed.conduction import mesh as M
+
+    monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1.5)
+    geom = _sc_block()
+    res = M.RESOLUTIONS["quick"].scaled(2.0)
+
+    def mismatch(*_):
+        raise M._SplitMismatch("the two halves meshed surface 1 differently")
+
+    monkeypatch.setattr(M, "_merge_halves", mismatch)
+    fallback = M.build_mesh(geom, res)
+    assert "meshing it whole" in capsys.readouterr().err
+    monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1e9)
+    whole = M.build_mesh(geom, res)
+    assert np.array_equal(fallback.tets, whole.tets)
+
+
+def test_split_plane_keeps_clear_of_the_spheres_and_caps(monkeypatch):
+    """The plane lies in the window, cuts no sphere at less than SPLIT_ANGLE_DEG and passes no
+    closer than SPLIT_SPHERE_GAP_D to one it misses, and misses the extremes of every cap rim;
+    a cube under SPLIT_MIN_EDGE_D is not split."""
+    from particlebed.conduction import mesh as M
+    from particlebed.conduction.geometry import lattice_cube
+    from particlebed.physics.solid import silica
+
+    monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1.5)
+    geom = _sc_block()
+    res = M.MeshResolution()
+    caps = M._contact_caps(geom, res)
+    z = M._split_height(geom, caps)
+    L = geom.edge_D
+    assert M.SPLIT_WINDOW[0] * L <= z <= M.SPLIT_WINDOW[1] * L
+    t = np.abs(z - geom.centres_D[:, 2])
+    r = geom.radii_D
+    cut_ok = t < r * np.cos(np.radians(M.SPLIT_ANGLE_DEG))
+    miss_ok = t > r + M.SPLIT_SPHERE_GAP_D
+    assert np.all(cut_ok | miss_ok)
+    reach = caps["b"] * np.sqrt(1 - caps["u"][:, 2] ** 2)
+    for c in (caps["cap_i"], caps["cap_j"]):
+        assert np.all(np.abs(np.abs(z - c[:, 2]) - reach) > 0)
+    small = lattice_cube("sc", 330e-6, silica(), 1)
+    assert M._split_height(small, M._contact_caps(small, res)) is None

@@ -38,7 +38,9 @@ NUMERICS = {
     # (conduction/sizing.py), not gmsh fields that sample the rim curves
     # 5: the surfaces meshed in two fixed halves, one in a forked copy (mesh._mesh_surfaces)
     # 6: subgrid booleans glued (mesh._subgrid_model): no spurious short edges
-    "mesh": 6,
+    # 7: subgrid cubes of 2 D or more split at a plane, the halves meshed in two processes
+    # (mesh._generate_split)
+    "mesh": 7,
     # 2: every gas element at its own Knudsen weight (no pore-size classes: k_sg -5e-4..+3e-4),
     # CG balanced with the solid pieces' coarse space, rtol 1e-7
     # 3: the V-cycle's Gauss-Seidel in two slabs at once (CG numbers the free nodes slab by

@@ -14,6 +14,7 @@ process (:func:`_mesh_surfaces`): on two cores at the same time or on one, one a
 other, with the same mesh either way. Ctrl-C stops a mesh at once (:func:`_gmsh_interruptible`).
 """
 
+import itertools
 import os
 import pickle
 import signal
@@ -22,6 +23,7 @@ import tempfile
 import threading
 import time
 import warnings
+from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 
@@ -239,60 +241,79 @@ def _build_mesh(geometry, resolution, threads, verbose, processes=1) -> CubeMesh
             raise ParameterError(name, getattr(res, name), " or ".join(sizing.REGIONS))
     settings = [res] + [replace(res, **change) for change in MESH_RETRIES]
     for n, setting in enumerate(settings):
-        try:
-            return _build_mesh_once(geometry, setting, threads, verbose, processes)
-        except _GmshFailed as exc:
-            error = str(exc)
-            import gmsh
+        # a cube that can be split is meshed in two halves; if that fails, whole (below)
+        for split in (True, False):
+            try:
+                return _build_mesh_once(geometry, setting, threads, verbose, processes, split)
+            except _NoSplit:
+                continue
+            except (_GmshFailed, _SplitMismatch) as exc:
+                error = str(exc)
+                import gmsh
 
-            gmsh.finalize()  # after a failure gmsh meshes nothing until it is started again
-            if n + 1 < len(settings):
-                sys.stderr.write(
-                    f"mesh: gmsh failed ({error}); meshing again with {MESH_RETRIES[n]}\n"
-                )
+                gmsh.finalize()  # after a failure gmsh meshes nothing until it is started again
+                if split:
+                    sys.stderr.write(f"mesh: the split cube failed ({error}); meshing it whole\n")
+                elif n + 1 < len(settings):
+                    sys.stderr.write(
+                        f"mesh: gmsh failed ({error}); meshing again with {MESH_RETRIES[n]}\n"
+                    )
     raise MeshError(f"gmsh could not mesh the cube ({error}; also with {list(MESH_RETRIES)})")
 
 
-def _build_mesh_once(geometry, res, threads, verbose, processes=1) -> CubeMesh:
+class _NoSplit(Exception):
+    """The cube has no plane to split it at (it is meshed whole)."""
+
+
+def _build_mesh_once(geometry, res, threads, verbose, processes=1, split=False) -> CubeMesh:
     import gmsh
 
     g = geometry
     L = g.edge_D
     t0 = time.perf_counter()
+    caps = _contact_caps(g, res) if res.contacts == "subgrid" else None
+    if caps is not None and not len(caps["i"]):
+        caps = None
+    split_z = _split_height(g, caps) if split and caps is not None and threads == 1 else None
+    if split and split_z is None:
+        raise _NoSplit("no plane")
     _init_gmsh(verbose, threads)
     gmsh.model.add("cube")
-    caps = None
     try:
-        if res.contacts == "subgrid":
-            caps = _contact_caps(g, res)
-        if caps is not None and len(caps["i"]):
+        if caps is not None:
             try:
-                vols, solid_tags, cap_surfaces = _subgrid_model(g, caps)
+                vols, solid_tags, cap_surfaces = _subgrid_model(g, caps, split_z=split_z)
             except _GlueFailed as exc:
                 sys.stderr.write(f"mesh: the glued booleans failed ({exc}); again without glue\n")
                 gmsh.model.remove()
                 gmsh.model.add("cube")
-                vols, solid_tags, cap_surfaces = _subgrid_model(g, caps, glue=False)
+                vols, solid_tags, cap_surfaces = _subgrid_model(g, caps, False, split_z)
         else:
-            caps = None
             vols, solid_tags = _fused_model(g)
         t_geo = time.perf_counter()
         sizes = _size_field(g, res, caps)
         sizing.install(sizes)
         try:
-            _generate(res, processes, in_halves=threads == 1)
+            if split_z is None:
+                _generate(res, processes, in_halves=threads == 1)
+                elements = _elements_from_gmsh()
+            else:
+                elements = _generate_split(res, _halves(vols, split_z), processes)
+        except _SplitMismatch:
+            raise
         except Exception as exc:  # gmsh raises plain Exception
             raise _GmshFailed(str(exc)) from None
         finally:
             sizing.uninstall()
-        if len(gmsh.model.mesh.getNodes()[0]) == 0:
+        if elements.points.shape[1] == 0:
             raise _GmshFailed("no nodes")
         t_mesh = time.perf_counter()
-        pts, tets, solid, interface = _extract(vols, solid_tags)
-        subgrid = _extract_caps(caps, cap_surfaces, pts, L) if caps is not None else {}
+        pts, tets, solid, interface = _extract(elements, vols, solid_tags)
+        subgrid = _extract_caps(caps, cap_surfaces, elements, L) if caps is not None else {}
+        del elements
         used = np.zeros(pts.shape[1], bool)
         used[tets.ravel()] = True
-        if not used.all():  # nodes of no element (none expected): renumber without them
+        if not used.all():  # nodes of no element (curves of removed faces): renumber
             new = np.cumsum(used) - 1
             pts, tets, interface = pts[:, used], new[tets], new[interface]
             if subgrid:
@@ -306,6 +327,65 @@ def _build_mesh_once(geometry, res, threads, verbose, processes=1) -> CubeMesh:
         "extract": time.perf_counter() - t_mesh,
     }
     return _finish(pts, tets, solid, interface, L, g.diameter_m, timings, **subgrid)
+
+
+#: A subgrid cube of at least this edge (D) is split at a horizontal plane near its middle
+#: into two halves, meshed in two processes (:func:`_generate_split`); the plane keeps clear
+#: of the features that would make thin or flat cells (:func:`_split_height`).
+SPLIT_MIN_EDGE_D = 2.0
+#: where the plane may lie, as fractions of the edge
+SPLIT_WINDOW = (0.4, 0.6)
+#: the plane cuts a sphere at no less than this angle (degrees) between the two surfaces, or
+#: misses it by at least ``SPLIT_SPHERE_GAP_D``
+SPLIT_ANGLE_DEG = 15.0
+SPLIT_SPHERE_GAP_D = 0.01
+
+
+def _split_height(g: CubeGeometry, caps: dict) -> float | None:
+    """The height of the plane that splits the cube (D), or None (no split: the cube is
+    smaller than :data:`SPLIT_MIN_EDGE_D`, or no height in :data:`SPLIT_WINDOW` keeps clear).
+
+    Of 2001 heights in the window, the one farthest from: each sphere's band of heights where
+    the plane would cut it at less than :data:`SPLIT_ANGLE_DEG` or pass within
+    :data:`SPLIT_SPHERE_GAP_D` of it; the lowest and highest points of each cap's rim (where
+    the plane would cut off a sliver of a cap); the middle of each gap narrower than 0.1 D.
+    It must keep clear of all of them."""
+    L = g.edge_D
+    if L < SPLIT_MIN_EDGE_D:
+        return None
+    x, r = g.centres_D, g.radii_D
+    z = np.linspace(SPLIT_WINDOW[0] * L, SPLIT_WINDOW[1] * L, 2001)
+    over = np.linalg.norm(x[:, :2] - np.clip(x[:, :2], 0.0, L), axis=1) < r  # over the cube
+    t = np.abs(z[:, None] - x[over, 2][None, :])
+    lo = r[over] * np.cos(np.radians(SPLIT_ANGLE_DEG))
+    clear = np.min(np.maximum(lo - t, t - r[over] - SPLIT_SPHERE_GAP_D), axis=1, initial=np.inf)
+    centres = np.vstack([caps["cap_i"], caps["cap_j"]])
+    axes = np.vstack([caps["u"], caps["u"]])
+    reach = np.tile(caps["b"], 2) * np.sqrt(np.maximum(0.0, 1.0 - axes[:, 2] ** 2))
+    rims = np.concatenate([centres[:, 2] - reach, centres[:, 2] + reach])
+    pairs, gap = _pairs(x, r, 0.1)
+    narrow = (gap > 0) & (gap < 0.1)
+    if narrow.any():
+        i, j = pairs[narrow, 0], pairs[narrow, 1]
+        u = (x[j] - x[i]) / np.linalg.norm(x[j] - x[i], axis=1)[:, None]
+        rims = np.concatenate([rims, (x[i] + u * (r[i] + gap[narrow] / 2)[:, None])[:, 2]])
+    clear = np.minimum(clear, np.min(np.abs(z[:, None] - rims[None, :]), axis=1, initial=np.inf))
+    best = float(clear.max())
+    if best <= 0:
+        return None
+    # the height nearest the middle that keeps at least half the best clearance
+    ok = np.nonzero(clear >= 0.5 * best)[0]
+    return float(z[ok[np.argmin(np.abs(z[ok] - 0.5 * L))]])
+
+
+def _halves(vols: list[int], split_z: float) -> tuple[list[int], list[int]]:
+    """The volumes below and above the plane ``split_z``."""
+    import gmsh
+
+    # each volume lies on one side: its centre of mass says which (OpenCASCADE's bounding
+    # boxes of curved shapes reach beyond them)
+    lower = [t for t in vols if gmsh.model.occ.getCenterOfMass(3, t)[2] < split_z]
+    return lower, [t for t in vols if t not in set(lower)]
 
 
 def _return_freed_memory() -> None:
@@ -450,7 +530,7 @@ GAP_CLASS_RATIO = 1.5
 
 
 def _subgrid_model(
-    g: CubeGeometry, caps: dict, glue: bool = True
+    g: CubeGeometry, caps: dict, glue: bool = True, split_z: float | None = None
 ) -> tuple[list[int], set[int], list]:
     """Spheres cut at their caps (the cylinder of radius b between the two caps of each contact
     is taken out: the neck, the film and the caps' lenses), cut by the cube, the cube fragmented
@@ -489,7 +569,7 @@ def _subgrid_model(
             else:
                 pieces.append(sph)
     box = occ.addBox(0, 0, 0, L, L, L)
-    solid, _ = occ.intersect(pieces, occ.copy([(3, box)]))
+    solid, cut = occ.intersect(pieces, occ.copy([(3, box)]))
     # the holes that reach out of the cube cut by it, all in one boolean (one per hole took
     # 7.2 instead of 1.3 s on the 4 D cube of the 330 um bed); the rest lie inside
     holes = [[c] for c in cyl]
@@ -503,17 +583,42 @@ def _subgrid_model(
         _, inside = occ.intersect([cyl[k] for k in crossing], occ.copy([(3, box)]))
         for k, parts in zip(crossing, inside[: len(crossing)], strict=True):  # then the tool's
             holes[k] = list(parts)
+    boxes = [(3, box)]
+    if split_z is not None:  # two halves of the cube, each solid and hole cut at the plane
+        boxes = [
+            (3, occ.addBox(0, 0, 0, L, L, split_z)),
+            (3, occ.addBox(0, 0, split_z, L, L, L - split_z)),
+        ]
+        occ.remove([(3, box)])
+        # what crosses the plane, from the spheres and the cylinders themselves
+        # (OpenCASCADE's bounding boxes of curved shapes reach beyond them)
+        z, r = g.centres_D[:, 2], g.radii_D
+        crosses = {
+            t
+            for k, parts in enumerate(cut[: len(pieces)])
+            for t in parts
+            if abs(z[k] - split_z) < r[k]
+        }
+        solid = [p for parts in _split_at(solid, crosses, boxes) for p in parts]
+        ends = np.stack([caps["cap_i"][:, 2], caps["cap_j"][:, 2]], axis=1)
+        reach = caps["b"] * np.sqrt(np.maximum(0.0, 1.0 - caps["u"][:, 2] ** 2))
+        through = (ends.min(axis=1) - reach < split_z) & (ends.max(axis=1) + reach > split_z)
+        crosses = {h for k, hs in enumerate(holes) if through[k] for h in hs}
+        flat = _split_at([h for hs in holes for h in hs], crosses, boxes)
+        n_parts = np.cumsum([0] + [len(hs) for hs in holes])
+        holes = [[p for parts in flat[a:b] for p in parts] for a, b in itertools.pairwise(n_parts)]
     flat = [h for hs in holes for h in hs]
     volumes = [occ.getMass(3, t) for _, t in solid + flat] if glue else []
     with _glue(glue):
-        _, mapping = occ.fragment([(3, box)], solid + flat)
+        _, mapping = occ.fragment(boxes, solid + flat)
     occ.synchronize()
+    nb = len(boxes)
     if glue:
-        _check_fragment(mapping[1:], volumes, L)
+        _check_fragment(mapping[nb:], volumes, L)
     ns = len(solid)
-    solid_tags = {t for m in mapping[1 : 1 + ns] for _, t in m}
+    solid_tags = {t for m in mapping[nb : nb + ns] for _, t in m}
     hole_of = {}
-    n = 1 + ns
+    n = nb + ns
     for k, hs in enumerate(holes):
         for _ in hs:
             for _, t in mapping[n]:
@@ -538,6 +643,25 @@ def _subgrid_model(
         gmsh.model.removeEntities(loose)
     caps["surfaces"] = cap_surfaces
     return [t for _, t in gmsh.model.getEntities(3)], solid_tags, cap_surfaces
+
+
+def _split_at(pieces: list, crossing: set, boxes: list) -> list[list]:
+    """Each of ``pieces`` (volumes) as it is or, if it is in ``crossing`` (it crosses the
+    plane between the two ``boxes``), as its parts in the lower and the upper box (two
+    booleans for all)."""
+    import gmsh
+
+    occ = gmsh.model.occ
+    out = [[p] for p in pieces]
+    cross = [k for k, p in enumerate(pieces) if p in crossing]
+    if cross:
+        objects = [pieces[k] for k in cross]
+        # on copies: a piece wholly in one box may come back as itself
+        _, lower = occ.intersect(occ.copy(objects), occ.copy([boxes[0]]))
+        _, upper = occ.intersect(objects, occ.copy([boxes[1]]))
+        for n, k in enumerate(cross):
+            out[k] = list(lower[n]) + list(upper[n])
+    return out
 
 
 @contextmanager
@@ -593,13 +717,9 @@ def _check_fragment(mapping: list, volumes: list[float], edge_D: float, rtol=1e-
         raise _GlueFailed(f"the volumes sum to {total:.9g}, the cube is {edge_D**3:.9g}")
 
 
-def _extract_caps(caps: dict, cap_surfaces: list, pts: np.ndarray, edge_D: float) -> dict:
+def _extract_caps(caps: dict, cap_surfaces: list, elements: "_Elements", edge_D: float) -> dict:
     """The caps' triangles and the links of the subgrid contacts (see :class:`CubeMesh`)."""
-    import gmsh
-
-    tags, _, _ = gmsh.model.mesh.getNodes()
-    index = np.full(int(tags.max()) + 1, -1, np.int64)
-    index[tags.astype(np.int64)] = np.arange(len(tags))
+    pts = elements.points
     tris, owner = [], []
     links, cls, weight, neck_weight, shift = [], [], [], [], []
     n_caps = 0
@@ -610,13 +730,11 @@ def _extract_caps(caps: dict, cap_surfaces: list, pts: np.ndarray, edge_D: float
         for srfs in sides:
             a = 0.0
             for srf in srfs:
-                _, _, enodes = gmsh.model.mesh.getElements(2, srf)
-                for en in enodes:
-                    t = index[np.asarray(en, np.int64)].reshape(-1, 3).T
-                    tris.append(t)
-                    owner.append(np.full(t.shape[1], n_caps))
-                    e1, e2 = pts[:, t[1]] - pts[:, t[0]], pts[:, t[2]] - pts[:, t[0]]
-                    a += 0.5 * np.linalg.norm(np.cross(e1, e2, axis=0), axis=0).sum()
+                t = elements.triangles[srf]
+                tris.append(t)
+                owner.append(np.full(t.shape[1], n_caps))
+                e1, e2 = pts[:, t[1]] - pts[:, t[0]], pts[:, t[2]] - pts[:, t[0]]
+                a += 0.5 * np.linalg.norm(np.cross(e1, e2, axis=0), axis=0).sum()
             ids.append(n_caps)
             area.append(a)
             n_caps += 1
@@ -663,10 +781,8 @@ def _disk_fraction(centre: np.ndarray, axis: np.ndarray, radius: float, edge_D: 
     return float(np.mean(np.all((x > -tol) & (x < edge_D + tol), axis=1)))
 
 
-def _generate(res: MeshResolution, processes: int = 1, in_halves: bool = True) -> None:
-    """Curves, surfaces and volumes of gmsh's current model; the surfaces in two fixed halves
-    on ``processes`` (:func:`_mesh_surfaces`), or, without ``in_halves``, all by gmsh at once
-    (with gmsh's own threads)."""
+def _mesh_options(res: MeshResolution) -> None:
+    """gmsh's meshing options for ``res``."""
     import gmsh
 
     gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
@@ -680,6 +796,15 @@ def _generate(res: MeshResolution, processes: int = 1, in_halves: bool = True) -
     # the cubes' many distance fields that took 81 of 127 s on a 3 D quick cube (1D: 2.3 s at
     # 1e-3; 434,000 tetrahedra against 432,640)
     gmsh.option.setNumber("Mesh.LcIntegrationPrecision", res.lc_integration_precision)
+
+
+def _generate(res: MeshResolution, processes: int = 1, in_halves: bool = True) -> None:
+    """Curves, surfaces and volumes of gmsh's current model; the surfaces in two fixed halves
+    on ``processes`` (:func:`_mesh_surfaces`), or, without ``in_halves``, all by gmsh at once
+    (with gmsh's own threads)."""
+    import gmsh
+
+    _mesh_options(res)
     if not in_halves:
         gmsh.model.mesh.generate(3)
         return
@@ -694,16 +819,13 @@ def _generate(res: MeshResolution, processes: int = 1, in_halves: bool = True) -
 
 def _mesh_surfaces(processes: int) -> None:
     """Mesh the surfaces of gmsh's current model (its curves meshed) in two fixed halves: every
-    other surface in a forked copy of this process, the rest here, then the copy's surface
-    meshes added to this model, in a fixed order.
+    other surface in a forked copy of this process (:func:`_in_two_processes`), the rest here,
+    then the copy's surface meshes added to this model, in a fixed order.
 
-    Each half is meshed from the same state (the fork's copy of the model and of the heap) in
-    either case: with ``processes`` 2 at the same time, with 1 this process waits for the copy
-    before its own half. The mesh is therefore the same for 1 and 2 (gmsh's own parallel
-    surface meshing, ``Mesh.MaxNumThreads2D``, gives a different mesh each run). On the 4 D cube
-    of the 330 um paper bed (1471 surfaces) two processes take gmsh's 2D from 67 to 36 s.
-    Without ``os.fork`` (Windows) the surfaces are meshed at once: another mesh, as
-    deterministic."""
+    The mesh is the same for ``processes`` 1 and 2 (gmsh's own parallel surface meshing,
+    ``Mesh.MaxNumThreads2D``, gives a different mesh each run). On the 4 D cube of the 330 um
+    paper bed (1471 surfaces) two processes take gmsh's 2D from 67 to 36 s. Without
+    ``os.fork`` (Windows) the surfaces are meshed at once: another mesh, as deterministic."""
     import gmsh
 
     surfaces = [t for _, t in gmsh.model.getEntities(2)]
@@ -711,8 +833,36 @@ def _mesh_surfaces(processes: int) -> None:
         gmsh.model.mesh.generate(2)
         return
     theirs, ours = surfaces[0::2], surfaces[1::2]
+
+    def copy() -> list:
+        _mesh_only(ours, theirs)
+        return [_surface_mesh(s) for s in theirs]
+
+    try:
+        _, meshes = _in_two_processes(lambda: _mesh_only(theirs, ours), copy, processes)
+    finally:
+        gmsh.model.setVisibility(gmsh.model.getEntities(2), 1)
+        gmsh.option.setNumber("Mesh.MeshOnlyVisible", 0)
+    next_tag = int(gmsh.model.mesh.getMaxNodeTag()) + 1
+    for surface, tags, coords, params, triangles in meshes:
+        new = np.arange(next_tag, next_tag + len(tags), dtype=np.uint64)
+        next_tag += len(tags)
+        renumber = np.arange(max(int(triangles.max(initial=0)), int(tags.max(initial=0))) + 1)
+        renumber[tags.astype(np.int64)] = new
+        gmsh.model.mesh.addNodes(2, surface, new, coords, params)
+        gmsh.model.mesh.addElementsByType(surface, 2, [], renumber[triangles.astype(np.int64)])
+
+
+def _in_two_processes(ours: Callable[[], object], theirs: Callable[[], object], processes: int):
+    """``(ours(), theirs())``, ``theirs`` run in a forked copy of this process and its result
+    pickled back through an unlinked file, ``ours`` here.
+
+    Both start from the same state (the fork's copy of the gmsh model and of the heap) either
+    way: with ``processes`` 2 at the same time, with 1 this process waits for the copy before
+    it runs ``ours``, so the results are the same for 1 and 2. An error in the copy is raised
+    here as RuntimeError with its message."""
     # an unlinked file: nothing is left behind whichever process ends how
-    fd, path = tempfile.mkstemp(prefix="particlebed-surfaces-", suffix=".pickle")
+    fd, path = tempfile.mkstemp(prefix="particlebed-mesh-", suffix=".pickle")
     os.unlink(path)
     parent = os.getpid()
     with warnings.catch_warnings():
@@ -720,27 +870,26 @@ def _mesh_surfaces(processes: int) -> None:
         # runs only gmsh on its own model copy and pickle, and ends with os._exit
         warnings.simplefilter("ignore", DeprecationWarning)
         pid = os.fork()
-    if pid == 0:  # the copy: mesh its half, write it, and end without returning to the caller
+    if pid == 0:  # the copy: do its part, write it, and end without returning to the caller
         try:
             _end_with_parent(parent)
             try:
-                _mesh_only(ours, theirs)
-                payload = ("meshes", [_surface_mesh(s) for s in theirs])
+                payload = ("result", theirs())
             except BaseException as exc:  # noqa: BLE001 - sent to the parent, which raises it
                 payload = ("error", str(exc))
             with os.fdopen(fd, "wb") as fh:
                 pickle.dump(payload, fh, protocol=pickle.HIGHEST_PROTOCOL)
         finally:
             os._exit(0)
-    # this process does the same in the same order with 1 or 2 processes (mesh its half, then
-    # read the copy's): the copy only ever waits for, or runs beside, this half
+    # this process does the same in the same order with 1 or 2 processes (its part, then the
+    # copy's result): the copy only ever waits for, or runs beside, this part
     waited = processes == 1
     try:
         if waited:
             os.waitpid(pid, 0)
-        _mesh_only(theirs, ours)
+        result = ours()
     except BaseException:
-        if not waited:  # this half failed: the copy is not needed
+        if not waited:  # this part failed: the copy is not needed
             try:
                 os.kill(pid, signal.SIGKILL)
             except ProcessLookupError:
@@ -750,25 +899,18 @@ def _mesh_surfaces(processes: int) -> None:
     finally:
         if not waited:
             os.waitpid(pid, 0)
-        gmsh.model.setVisibility(gmsh.model.getEntities(2), 1)
-        gmsh.option.setNumber("Mesh.MeshOnlyVisible", 0)
     os.lseek(fd, 0, os.SEEK_SET)  # the copy wrote through the same open file
     with os.fdopen(fd, "rb") as fh:
         try:
-            payload = pickle.load(fh)
+            kind, value = pickle.load(fh)
         except EOFError:
-            payload = ("error", "the process meshing half of the surfaces ended without a result")
-    kind, meshes = payload
+            kind, value = (
+                "error",
+                "the forked copy that meshed half of the cube ended without a result",
+            )
     if kind == "error":
-        raise RuntimeError(meshes)
-    next_tag = int(gmsh.model.mesh.getMaxNodeTag()) + 1
-    for surface, tags, coords, params, triangles in meshes:
-        new = np.arange(next_tag, next_tag + len(tags), dtype=np.uint64)
-        next_tag += len(tags)
-        renumber = np.arange(max(int(triangles.max(initial=0)), int(tags.max(initial=0))) + 1)
-        renumber[tags.astype(np.int64)] = new
-        gmsh.model.mesh.addNodes(2, surface, new, coords, params)
-        gmsh.model.mesh.addElementsByType(surface, 2, [], renumber[triangles.astype(np.int64)])
+        raise RuntimeError(value)
+    return result, value
 
 
 def _end_with_parent(parent: int) -> None:
@@ -806,6 +948,151 @@ def _surface_mesh(surface: int) -> tuple:
     return surface, tags, coords, params, nodes[0]
 
 
+def _generate_split(res: MeshResolution, halves: tuple[list[int], list[int]], processes: int):
+    """Mesh gmsh's current model, split at a plane into the volumes ``halves`` (lower,
+    upper): the curves and the faces on the plane here, then each half's other surfaces and
+    its volumes by one process, one of them a forked copy of this one
+    (:func:`_in_two_processes`). Returns the :class:`_Elements` of the whole; the mesh is the
+    same for ``processes`` 1 and 2.
+
+    The faces on the plane are meshed before the fork because gmsh's mesh of a surface
+    depends on what the process meshed before it: meshed by each half after its own surfaces,
+    a face on the plane came out with the same nodes in both on one cube and 5e-4 D apart on
+    another."""
+    import gmsh
+
+    _mesh_options(res)
+    # gmsh renumbers all nodes after each generate by default: the nodes made before the fork
+    # would have other tags in each half
+    gmsh.option.setNumber("Mesh.Renumber", 0)
+    gmsh.model.mesh.generate(1)
+    lower, upper = halves
+    bounds = [set(_boundary_surfaces(h)) for h in halves]
+    plane = sorted(bounds[0] & bounds[1])
+    try:
+        _mesh_only([t for _, t in gmsh.model.getEntities(2) if t not in set(plane)], plane)
+        tags, coords, _ = gmsh.model.mesh.getNodes()  # the same in both halves
+        ours, theirs = _in_two_processes(
+            lambda: _mesh_half(lower, plane), lambda: _mesh_half(upper, plane), processes
+        )
+    finally:
+        for dim in (2, 3):
+            gmsh.model.setVisibility(gmsh.model.getEntities(dim), 1)
+        gmsh.option.setNumber("Mesh.MeshOnlyVisible", 0)
+        gmsh.option.setNumber("Mesh.MeshOnlyEmpty", 0)
+        gmsh.option.setNumber("Mesh.Renumber", 1)
+    return _merge_halves(tags, coords.reshape(-1, 3), (ours, theirs))
+
+
+def _show(dim: int, tags: list[int]) -> None:
+    """Show only the entities ``tags`` of dimension ``dim`` (for Mesh.MeshOnlyVisible)."""
+    import gmsh
+
+    gmsh.model.setVisibility(gmsh.model.getEntities(dim), 0)
+    gmsh.model.setVisibility([(dim, t) for t in tags], 1)
+
+
+def _boundary_surfaces(volumes: list[int]) -> list[int]:
+    import gmsh
+
+    dimtags = gmsh.model.getBoundary([(3, v) for v in volumes], combined=False, oriented=False)
+    return sorted({abs(t) for _, t in dimtags})
+
+
+def _mesh_half(volumes: list[int], meshed: list[int]) -> dict:
+    """Mesh the ``volumes`` of gmsh's current model and their boundary surfaces (its curves
+    and the surfaces ``meshed`` already meshed), nothing else; returns, by dimension and tag,
+    each surface's and volume's nodes made here (tags, coordinates n x 3) and elements (node
+    tags)."""
+    import gmsh
+
+    surfaces = _boundary_surfaces(volumes)
+    # gmsh's 2D meshes again what is meshed and visible (Mesh.MeshOnlyEmpty or not): the
+    # surfaces ``meshed`` are hidden for it, shown for the volumes
+    gmsh.option.setNumber("Mesh.MeshOnlyVisible", 1)
+    _show(2, [t for t in surfaces if t not in set(meshed)])
+    _show(3, volumes)
+    gmsh.model.mesh.generate(2)
+    _show(2, surfaces)
+    gmsh.option.setNumber("Mesh.MeshOnlyEmpty", 1)  # the surfaces are meshed: keep them
+    gmsh.model.mesh.generate(3)
+    out: dict = {2: {}, 3: {}}
+    for dim, entities in ((2, surfaces), (3, sorted(volumes))):
+        for t in entities:
+            if t in meshed:
+                tags, coords = np.zeros(0, np.uint64), np.zeros((0, 3))
+            else:
+                tags, coords, _ = gmsh.model.mesh.getNodes(dim, t, includeBoundary=False)
+            types, _, nodes = gmsh.model.mesh.getElements(dim, t)
+            if list(types) != [2 if dim == 2 else 4]:
+                raise RuntimeError(f"entity ({dim}, {t}): element types {list(types)}")
+            out[dim][t] = (tags, np.asarray(coords).reshape(-1, 3), nodes[0])
+    return out
+
+
+@dataclass
+class _Elements:
+    """A mesh as arrays: ``points`` (3 x n, D), each volume's tetrahedra (4 x m) and each
+    surface's triangles (3 x k) as indices into ``points``, by gmsh tag."""
+
+    points: np.ndarray
+    tets: dict[int, np.ndarray]
+    triangles: dict[int, np.ndarray]
+
+
+def _elements_from_gmsh() -> _Elements:
+    """The :class:`_Elements` of gmsh's current (meshed) model, the nodes in gmsh's order."""
+    import gmsh
+
+    tags, coords, _ = gmsh.model.mesh.getNodes()
+    index = np.full(int(tags.max()) + 1, -1, np.int64)
+    index[tags.astype(np.int64)] = np.arange(len(tags))
+    out = _Elements(coords.reshape(-1, 3).T.copy(), {}, {})
+    for dim, store, n in ((3, out.tets, 4), (2, out.triangles, 3)):
+        for _, t in gmsh.model.getEntities(dim):
+            _, _, enodes = gmsh.model.mesh.getElements(dim, t)
+            parts = [index[np.asarray(en, np.int64)].reshape(-1, n).T for en in enodes]
+            store[t] = np.hstack(parts) if parts else np.zeros((n, 0), np.int64)
+    return out
+
+
+class _SplitMismatch(Exception):
+    """The two halves of a split cube meshed a face on the plane differently."""
+
+
+def _merge_halves(tags: np.ndarray, coords: np.ndarray, halves: tuple[dict, dict]) -> _Elements:
+    """One :class:`_Elements` from the two halves of :func:`_mesh_half`: the nodes made before
+    the fork (``tags``, ``coords``, n x 3: the same in both halves) first, then each surface's
+    and each volume's own nodes, in tag order. An entity meshed by both halves (a face on the
+    plane) must have the same elements in both."""
+    top = max(
+        [int(tags.max(initial=0))]
+        + [int(np.max(e[2], initial=0)) for h in halves for d in (2, 3) for e in h[d].values()]
+    )
+    index = [np.full(top + 1, -1, np.int64) for _ in halves]
+    for lut in index:
+        lut[tags.astype(np.int64)] = np.arange(len(tags))
+    blocks, n = [coords], len(tags)
+    for dim in (2, 3):
+        for t in sorted(set(halves[0][dim]) | set(halves[1][dim])):
+            for h, half in enumerate(halves):
+                own, xyz, _ = half[dim].get(t, ((), None, None))
+                if len(own):
+                    index[h][np.asarray(own, np.int64)] = np.arange(n, n + len(own))
+                    blocks.append(xyz)
+                    n += len(own)
+    out = _Elements(np.vstack(blocks).T.copy(), {}, {})
+    for dim, store, k in ((3, out.tets, 4), (2, out.triangles, 3)):
+        for h, half in enumerate(halves):
+            for t, (_, _, nodes) in half[dim].items():
+                elements = index[h][np.asarray(nodes, np.int64)].reshape(-1, k).T
+                if t not in store:
+                    store[t] = elements
+                elif not np.array_equal(store[t], elements):
+                    raise _SplitMismatch(f"the two halves meshed surface {t} differently")
+    return out
+
+
 #: What a failed mesh is generated again with, one after the other. gmsh's HXT now and then
 #: finds two self-intersecting facets in a surface mesh and gives up ("HXT 3D mesh failed"):
 #: the 3 D quick cube of the 330 um paper bed of `reproduce` did at a curve precision of 1e-3
@@ -823,31 +1110,20 @@ class _GmshFailed(Exception):
     """gmsh gave up on one setting (the model is built again for the next)."""
 
 
-def _extract(vols: list[int], solid_tags: set[int]):
-    """Nodes, tetrahedra, solid flags and solid-gas interface triangles of the gmsh model."""
+def _extract(elements: _Elements, vols: list[int], solid_tags: set[int]):
+    """Nodes, tetrahedra, solid flags and solid-gas interface triangles of the meshed model."""
     import gmsh
 
-    tags, coords, _ = gmsh.model.mesh.getNodes()
-    index = np.full(int(tags.max()) + 1, -1, np.int64)
-    index[tags.astype(np.int64)] = np.arange(len(tags))
-    pts = coords.reshape(-1, 3).T.copy()
-    tets, solid = [], []
-    for t in vols:
-        _, _, enodes = gmsh.model.mesh.getElements(3, t)
-        for en in enodes:
-            conn = index[np.asarray(en, np.int64)].reshape(-1, 4).T
-            tets.append(conn)
-            solid.append(np.full(conn.shape[1], t in solid_tags))
+    tets = [elements.tets[t] for t in vols]
+    solid = [np.full(c.shape[1], t in solid_tags) for t, c in zip(vols, tets, strict=True)]
     tris = []
     present = set(vols)  # adjacencies may still name removed volumes (subgrid holes)
     for _, s in gmsh.model.getEntities(2):
         up = [u for u in gmsh.model.getAdjacencies(2, s)[0] if u in present]
         if len(up) == 2 and {u in solid_tags for u in up} == {True, False}:
-            _, _, enodes = gmsh.model.mesh.getElements(2, s)
-            for en in enodes:
-                tris.append(index[np.asarray(en, np.int64)].reshape(-1, 3).T)
+            tris.append(elements.triangles[s])
     interface = np.hstack(tris) if tris else np.zeros((3, 0), np.int64)
-    return pts, np.hstack(tets), np.concatenate(solid), interface
+    return elements.points, np.hstack(tets), np.concatenate(solid), interface
 
 
 def _finish(pts, tets, solid, interface, L, diameter_m, timings, **subgrid) -> CubeMesh:
@@ -894,7 +1170,7 @@ def _build_layered_mesh(edge_D, solid_height_D, size_D, diameter_m) -> CubeMesh:
             if com[2] < solid_height_D:
                 solid_tags.add(t)
         _generate(MeshResolution(far_size_D=size_D, min_size_D=size_D / 4))
-        pts, tets, solid, interface = _extract(vols, solid_tags)
+        pts, tets, solid, interface = _extract(_elements_from_gmsh(), vols, solid_tags)
     finally:
         gmsh.model.remove()
     return _finish(pts, tets, solid, interface, edge_D, diameter_m, {})
