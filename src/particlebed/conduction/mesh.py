@@ -14,7 +14,6 @@ process (:func:`_mesh_surfaces`): on two cores at the same time or on one, one a
 other, with the same mesh either way. Ctrl-C stops a mesh at once (:func:`_gmsh_interruptible`).
 """
 
-import itertools
 import os
 import pickle
 import signal
@@ -568,10 +567,19 @@ def _subgrid_model(
                 pieces += out
             else:
                 pieces.append(sph)
-    box = occ.addBox(0, 0, 0, L, L, L)
-    solid, cut = occ.intersect(pieces, occ.copy([(3, box)]))
-    # the holes that reach out of the cube cut by it, all in one boolean (one per hole took
-    # 7.2 instead of 1.3 s on the 4 D cube of the 330 um bed); the rest lie inside
+    boxes = [(3, occ.addBox(0, 0, 0, L, L, L))]
+    if split_z is not None:
+        # the cube as two half boxes: the boolean that cuts a piece by the cube also cuts it
+        # at the plane (one part in each box)
+        occ.remove(boxes)
+        boxes = [
+            (3, occ.addBox(0, 0, 0, L, L, split_z)),
+            (3, occ.addBox(0, 0, split_z, L, L, L - split_z)),
+        ]
+    solid, _ = occ.intersect(pieces, occ.copy(boxes))
+    # the holes that reach out of the cube (or across the plane) cut by it, all in one boolean
+    # (one per hole took 7.2 instead of 1.3 s on the 4 D cube of the 330 um bed); the rest lie
+    # inside (one half)
     holes = [[c] for c in cyl]
     crossing = []
     for k in range(len(cyl)):
@@ -579,34 +587,12 @@ def _subgrid_model(
         b = float(caps["b"][k])
         if not (np.all(ends - b > 1e-9) and np.all(ends + b < L - 1e-9)):
             crossing.append(k)
+        elif split_z is not None and _crosses(caps, k, split_z):
+            crossing.append(k)
     if crossing:
-        _, inside = occ.intersect([cyl[k] for k in crossing], occ.copy([(3, box)]))
+        _, inside = occ.intersect([cyl[k] for k in crossing], occ.copy(boxes))
         for k, parts in zip(crossing, inside[: len(crossing)], strict=True):  # then the tool's
             holes[k] = list(parts)
-    boxes = [(3, box)]
-    if split_z is not None:  # two halves of the cube, each solid and hole cut at the plane
-        boxes = [
-            (3, occ.addBox(0, 0, 0, L, L, split_z)),
-            (3, occ.addBox(0, 0, split_z, L, L, L - split_z)),
-        ]
-        occ.remove([(3, box)])
-        # what crosses the plane, from the spheres and the cylinders themselves
-        # (OpenCASCADE's bounding boxes of curved shapes reach beyond them)
-        z, r = g.centres_D[:, 2], g.radii_D
-        crosses = {
-            t
-            for k, parts in enumerate(cut[: len(pieces)])
-            for t in parts
-            if abs(z[k] - split_z) < r[k]
-        }
-        solid = [p for parts in _split_at(solid, crosses, boxes) for p in parts]
-        ends = np.stack([caps["cap_i"][:, 2], caps["cap_j"][:, 2]], axis=1)
-        reach = caps["b"] * np.sqrt(np.maximum(0.0, 1.0 - caps["u"][:, 2] ** 2))
-        through = (ends.min(axis=1) - reach < split_z) & (ends.max(axis=1) + reach > split_z)
-        crosses = {h for k, hs in enumerate(holes) if through[k] for h in hs}
-        flat = _split_at([h for hs in holes for h in hs], crosses, boxes)
-        n_parts = np.cumsum([0] + [len(hs) for hs in holes])
-        holes = [[p for parts in flat[a:b] for p in parts] for a, b in itertools.pairwise(n_parts)]
     flat = [h for hs in holes for h in hs]
     volumes = [occ.getMass(3, t) for _, t in solid + flat] if glue else []
     with _glue(glue):
@@ -645,23 +631,12 @@ def _subgrid_model(
     return [t for _, t in gmsh.model.getEntities(3)], solid_tags, cap_surfaces
 
 
-def _split_at(pieces: list, crossing: set, boxes: list) -> list[list]:
-    """Each of ``pieces`` (volumes) as it is or, if it is in ``crossing`` (it crosses the
-    plane between the two ``boxes``), as its parts in the lower and the upper box (two
-    booleans for all)."""
-    import gmsh
-
-    occ = gmsh.model.occ
-    out = [[p] for p in pieces]
-    cross = [k for k, p in enumerate(pieces) if p in crossing]
-    if cross:
-        objects = [pieces[k] for k in cross]
-        # on copies: a piece wholly in one box may come back as itself
-        _, lower = occ.intersect(occ.copy(objects), occ.copy([boxes[0]]))
-        _, upper = occ.intersect(objects, occ.copy([boxes[1]]))
-        for n, k in enumerate(cross):
-            out[k] = list(lower[n]) + list(upper[n])
-    return out
+def _crosses(caps: dict, k: int, z: float) -> bool:
+    """Whether the cylinder between the two caps of contact ``k`` reaches across the plane
+    ``z`` (its rims' lowest and highest points)."""
+    ends = np.array([caps["cap_i"][k][2], caps["cap_j"][k][2]])
+    reach = caps["b"][k] * np.sqrt(max(0.0, 1.0 - caps["u"][k][2] ** 2))
+    return bool(ends.min() - reach < z < ends.max() + reach)
 
 
 @contextmanager
