@@ -109,3 +109,22 @@ def test_monotonic_in_temperature(T1, dT, p):
     assert b.mean_free_path_m > a.mean_free_path_m
     assert b.state.conductivity_W_mK > a.state.conductivity_W_mK
     assert b.accommodation_coefficient < a.accommodation_coefficient
+
+
+def test_preloading_coolprop_in_the_background_gives_the_same_properties():
+    """gas.preload() returns at once (CoolProp imports in a thread, also in a fresh process)
+    and the properties after it are CoolProp's: the same as without the preload."""
+    import subprocess
+    import sys
+
+    script = (
+        "import time\n"
+        "from particlebed.physics import gas\n"
+        "t = time.perf_counter(); gas.preload(); gas.preload()\n"
+        "assert time.perf_counter() - t < 0.5\n"
+        "print(repr(gas.gas_properties('N2', 300.0, 101325.0).conductivity_W_mK))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
+    from particlebed.physics.gas import gas_properties
+
+    assert float(out.stdout) == gas_properties("N2", 300.0, 101325.0).conductivity_W_mK

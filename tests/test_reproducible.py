@@ -214,7 +214,7 @@ def test_split_plane_keeps_clear_of_the_spheres_and_caps(monkeypatch):
     geom = _sc_block()
     res = M.MeshResolution()
     caps = M._contact_caps(geom, res)
-    z = M._split_height(geom, caps)
+    z = M._split_height(geom, caps, M._size_field(geom, res, caps))
     L = geom.edge_D
     assert M.SPLIT_WINDOW[0] * L <= z <= M.SPLIT_WINDOW[1] * L
     t = np.abs(z - geom.centres_D[:, 2])
@@ -226,4 +226,5 @@ def test_split_plane_keeps_clear_of_the_spheres_and_caps(monkeypatch):
     for c in (caps["cap_i"], caps["cap_j"]):
         assert np.all(np.abs(np.abs(z - c[:, 2]) - reach) > 0)
     small = lattice_cube("sc", 330e-6, silica(), 1)
-    assert M._split_height(small, M._contact_caps(small, res)) is None
+    small_caps = M._contact_caps(small, res)
+    assert M._split_height(small, small_caps, M._size_field(small, res, small_caps)) is None

@@ -273,7 +273,10 @@ def _build_mesh_once(geometry, res, threads, verbose, processes=1, split=False) 
     caps = _contact_caps(g, res) if res.contacts == "subgrid" else None
     if caps is not None and not len(caps["i"]):
         caps = None
-    split_z = _split_height(g, caps) if split and caps is not None and threads == 1 else None
+    sizes = _size_field(g, res, caps)
+    split_z = None
+    if split and caps is not None and threads == 1:
+        split_z = _split_height(g, caps, sizes)
     if split and split_z is None:
         raise _NoSplit("no plane")
     _init_gmsh(verbose, threads)
@@ -290,7 +293,6 @@ def _build_mesh_once(geometry, res, threads, verbose, processes=1, split=False) 
         else:
             vols, solid_tags = _fused_model(g)
         t_geo = time.perf_counter()
-        sizes = _size_field(g, res, caps)
         sizing.install(sizes)
         try:
             if split_z is None:
@@ -340,15 +342,18 @@ SPLIT_ANGLE_DEG = 15.0
 SPLIT_SPHERE_GAP_D = 0.01
 
 
-def _split_height(g: CubeGeometry, caps: dict) -> float | None:
+def _split_height(g: CubeGeometry, caps: dict, sizes: np.ndarray) -> float | None:
     """The height of the plane that splits the cube (D), or None (no split: the cube is
     smaller than :data:`SPLIT_MIN_EDGE_D`, or no height in :data:`SPLIT_WINDOW` keeps clear).
 
-    Of 2001 heights in the window, the one farthest from: each sphere's band of heights where
-    the plane would cut it at less than :data:`SPLIT_ANGLE_DEG` or pass within
-    :data:`SPLIT_SPHERE_GAP_D` of it; the lowest and highest points of each cap's rim (where
-    the plane would cut off a sliver of a cap); the middle of each gap narrower than 0.1 D.
-    It must keep clear of all of them."""
+    The clearance of each of 2001 heights in the window is its distance from: each sphere's
+    band of heights where the plane would cut it at less than :data:`SPLIT_ANGLE_DEG` or pass
+    within :data:`SPLIT_SPHERE_GAP_D` of it; the lowest and highest points of each cap's rim
+    (where the plane would cut off a sliver of a cap); the middle of each gap narrower than
+    0.1 D. Of the heights with at least half the best clearance, the one that best halves the
+    elements, estimated as the sum of 1 / size^3 of the size field ``sizes``
+    (:meth:`SizeField.buffer`) at the centres of a 48^3 grid (on the 4 D cube of the 330 um
+    bed it gave 0.529 of them below 2.09 D, the mesh 0.528)."""
     L = g.edge_D
     if L < SPLIT_MIN_EDGE_D:
         return None
@@ -372,9 +377,15 @@ def _split_height(g: CubeGeometry, caps: dict) -> float | None:
     best = float(clear.max())
     if best <= 0:
         return None
-    # the height nearest the middle that keeps at least half the best clearance
     ok = np.nonzero(clear >= 0.5 * best)[0]
-    return float(z[ok[np.argmin(np.abs(z[ok] - 0.5 * L))]])
+    n = 48
+    c = (np.arange(n) + 0.5) * L / n
+    grid = np.stack(np.meshgrid(c, c, c, indexing="ij")).reshape(3, -1)
+    per_slice = (sizing.sizes_at(sizes, grid) ** -3.0).reshape(n, n, n).sum(axis=(0, 1))
+    below = np.interp(
+        z[ok], np.linspace(0.0, L, n + 1), np.concatenate([[0.0], np.cumsum(per_slice)])
+    )
+    return float(z[ok[np.argmin(np.abs(below / per_slice.sum() - 0.5))]])
 
 
 def _halves(vols: list[int], split_z: float) -> tuple[list[int], list[int]]:

@@ -14,6 +14,7 @@ import numpy as np
 from particlebed.conduction.geometry import CubeGeometry
 from particlebed.conduction.mesh import CubeMesh, MeshResolution, build_mesh
 from particlebed.conduction.solver import ConductionProblem
+from particlebed.physics import gas as gas_library
 from particlebed.physics.gas import gas_interface
 from particlebed.physics.rarefaction import DEFAULT_GAS_MODEL, check_gas_model
 from particlebed.physics.solid import SolidMaterial
@@ -113,6 +114,8 @@ def cube_conductivity(
     """
     check_gas_model(gas_model)
     t0 = time.perf_counter()
+    if mesh is None:
+        gas_library.preload()  # CoolProp loads while gmsh meshes (3.4 s of the first condition)
     m = mesh if mesh is not None else build_mesh(geometry, resolution)
     problem = ConductionProblem(m, pore_size_D=gas_pore_size(geometry, m))
     t1 = time.perf_counter()

@@ -6,6 +6,8 @@ kinetic mean free path and the Kapitza (temperature-jump) resistance of paper Eq
 Song-Yovanovich accommodation coefficient of paper Eq. 7.
 """
 
+import sys
+import threading
 from dataclasses import dataclass
 from functools import lru_cache
 from math import exp, pi, sqrt
@@ -107,6 +109,33 @@ def check_conditions(temperature_K: float, pressure_Pa: float) -> None:
     """Raise :class:`ParameterError` if T or P are outside the gas data's range."""
     check_range("temperature", temperature_K, *GAS_TEMPERATURE_RANGE_K, unit=" K")
     check_range("pressure", pressure_Pa, *GAS_PRESSURE_RANGE_Pa, unit=" Pa")
+
+
+def preload() -> None:
+    """Start importing CoolProp in a background thread and return at once.
+
+    Importing CoolProp takes about 3.4 s (its shared library and fluid data), which the first
+    property call otherwise waits for. A caller that is about to do long work that leaves the
+    interpreter free (gmsh meshing a cube, which runs in C without Python's lock) calls this
+    first; the first property call then finds CoolProp loaded, or waits for the import to end
+    (Python's import lock). Does nothing if CoolProp is loaded or loading."""
+    global _preloading
+    if "CoolProp.CoolProp" in sys.modules or _preloading is not None:
+        return
+    _preloading = threading.Thread(
+        target=_import_coolprop, name="particlebed-coolprop", daemon=True
+    )
+    _preloading.start()
+
+
+_preloading: threading.Thread | None = None
+
+
+def _import_coolprop() -> None:
+    try:
+        import CoolProp.CoolProp  # noqa: F401
+    except ImportError:  # said by the first property call, in the caller's thread
+        pass
 
 
 @lru_cache(maxsize=4096)
