@@ -273,12 +273,12 @@ def _build_mesh_once(geometry, res, threads, verbose, processes=1, split=False) 
     caps = _contact_caps(g, res) if res.contacts == "subgrid" else None
     if caps is not None and not len(caps["i"]):
         caps = None
+    if split and (caps is None or threads != 1 or not hasattr(os, "fork") or L < SPLIT_MIN_EDGE_D):
+        raise _NoSplit("not a cube to split")
     sizes = _size_field(g, res, caps)
-    split_z = None
-    if split and caps is not None and threads == 1:
-        split_z = _split_height(g, caps, sizes)
+    split_z = _split_height(g, caps, sizes) if split else None
     if split and split_z is None:
-        raise _NoSplit("no plane")
+        raise _NoSplit("no plane keeps clear")
     _init_gmsh(verbose, threads)
     gmsh.model.add("cube")
     try:
@@ -839,7 +839,9 @@ def _mesh_surfaces(processes: int) -> None:
         gmsh.model.mesh.addElementsByType(surface, 2, [], renumber[triangles.astype(np.int64)])
 
 
-def _in_two_processes(ours: Callable[[], object], theirs: Callable[[], object], processes: int):
+def _in_two_processes(
+    ours: Callable[[], object], theirs: Callable[[], object], processes: int
+) -> tuple[object, object]:
     """``(ours(), theirs())``, ``theirs`` run in a forked copy of this process and its result
     pickled back through an unlinked file, ``ours`` here.
 
