@@ -39,7 +39,7 @@ NUMERICS = {
     # 5: the surfaces meshed in two fixed halves, one in a forked copy (mesh._mesh_surfaces)
     # 6: subgrid booleans glued (mesh._subgrid_model): no spurious short edges
     # 7: subgrid cubes of 2 D or more split at a plane, the halves meshed in two processes
-    # (mesh._generate_split)
+    # (mesh._generate_split; k_sg moved by up to 4.9e-5 over the full grid)
     "mesh": 7,
     # 2: every gas element at its own Knudsen weight (no pore-size classes: k_sg -5e-4..+3e-4),
     # CG balanced with the solid pieces' coarse space, rtol 1e-7

@@ -995,8 +995,8 @@ def _mesh_half(volumes: list[int], meshed: list[int]) -> dict:
     import gmsh
 
     surfaces = _boundary_surfaces(volumes)
-    # gmsh's 2D meshes again what is meshed and visible (Mesh.MeshOnlyEmpty or not): the
-    # surfaces ``meshed`` are hidden for it, shown for the volumes
+    # the surfaces ``meshed`` (the same triangles in both halves) are hidden from the 2D step,
+    # which meshes only this half's own surfaces, and shown for the volumes
     gmsh.option.setNumber("Mesh.MeshOnlyVisible", 1)
     _show(2, [t for t in surfaces if t not in set(meshed)])
     _show(3, volumes)
@@ -1074,6 +1074,8 @@ def _merge_halves(tags: np.ndarray, coords: np.ndarray, halves: tuple[dict, dict
         for h, half in enumerate(halves):
             for t, (_, _, nodes) in half[dim].items():
                 elements = index[h][np.asarray(nodes, np.int64)].reshape(-1, k).T
+                if elements.size and elements.min() < 0:  # a node of neither half's lists
+                    raise _SplitMismatch(f"entity ({dim}, {t}) has a node made elsewhere")
                 if t not in store:
                     store[t] = elements
                 elif not np.array_equal(store[t], elements):
