@@ -204,8 +204,9 @@ def test_split_cube_with_halves_that_do_not_fit_is_meshed_whole(monkeypatch, cap
 
 def test_split_plane_keeps_clear_of_the_spheres_and_caps(monkeypatch):
     """The plane lies in the window, cuts no sphere at less than SPLIT_ANGLE_DEG and passes no
-    closer than SPLIT_SPHERE_GAP_D to one it misses, and misses the extremes of every cap rim;
-    a cube under SPLIT_MIN_EDGE_D is not split."""
+    closer than SPLIT_SPHERE_GAP_D to one it misses, and keeps SPLIT_MIN_CLEARANCE_D from the
+    extremes of every cap rim and of every circle where a side face cuts a sphere; a cube under
+    SPLIT_MIN_EDGE_D is not split."""
     from particlebed.conduction import mesh as M
     from particlebed.conduction.geometry import lattice_cube
     from particlebed.physics.solid import silica
@@ -224,7 +225,35 @@ def test_split_plane_keeps_clear_of_the_spheres_and_caps(monkeypatch):
     assert np.all(cut_ok | miss_ok)
     reach = caps["b"] * np.sqrt(1 - caps["u"][:, 2] ** 2)
     for c in (caps["cap_i"], caps["cap_j"]):
-        assert np.all(np.abs(np.abs(z - c[:, 2]) - reach) > 0)
+        assert np.all(np.abs(np.abs(z - c[:, 2]) - reach) >= M.SPLIT_MIN_CLEARANCE_D)
+    for axis in (0, 1):  # the circles where the side faces cut spheres
+        for face in (0.0, L):
+            d = np.abs(geom.centres_D[:, axis] - face)
+            cut = d < r
+            rho = np.sqrt(r[cut] ** 2 - d[cut] ** 2)
+            assert np.all(np.abs(np.abs(z - geom.centres_D[cut, 2]) - rho) >= 1e-3)
     small = lattice_cube("sc", 330e-6, silica(), 1)
     small_caps = M._contact_caps(small, res)
     assert M._split_height(small, small_caps, M._size_field(small, res, small_caps)) is None
+
+
+def test_split_cube_whose_booleans_fail_is_meshed_whole(monkeypatch, capsys):
+    """A boolean that only the split has (the half boxes) failing in OpenCASCADE does not end
+    the mesh: the cube is meshed whole, said on stderr."""
+    from particlebed.conduction import mesh as M
+
+    monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1.5)
+    geom = _sc_block()
+    res = M.RESOLUTIONS["quick"].scaled(2.0)
+    model = M._subgrid_model
+
+    def fragile(g, caps, glue=True, split_z=None):
+        if split_z is not None:
+            raise Exception("OpenCASCADE exception")  # what gmsh raises
+        return model(g, caps, glue, split_z)
+
+    monkeypatch.setattr(M, "_subgrid_model", fragile)
+    fallback = M.build_mesh(geom, res)
+    assert "booleans failed: OpenCASCADE exception); meshing it whole" in capsys.readouterr().err
+    monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1e9)
+    assert np.array_equal(fallback.tets, M.build_mesh(geom, res).tets)

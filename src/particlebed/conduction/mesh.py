@@ -9,9 +9,12 @@ gaps, growing to ``far_size_D`` away from them.
 Meshing is deterministic: gmsh runs on one thread (:data:`MESH_THREADS`), so the same geometry
 and resolution give the same mesh, node for node, and the same k to the last bit (with two
 threads HXT's parallel insertion gave 37,393-37,582 elements for one SC cell and k_sg spread
-0.27 %). The surfaces are meshed in two fixed halves, one of them in a forked copy of the
-process (:func:`_mesh_surfaces`): on two cores at the same time or on one, one after the
-other, with the same mesh either way. Ctrl-C stops a mesh at once (:func:`_gmsh_interruptible`).
+0.27 %). The two cores are used in a way that keeps the mesh the same: a subgrid cube of
+2 D or more is split at a plane and each half's surfaces and volumes are meshed by one
+process, one of them a forked copy (:func:`_generate_split`); other cubes have their surfaces
+meshed in two fixed halves the same way (:func:`_mesh_surfaces`). Either runs on two cores at
+the same time or on one, one after the other, with the same mesh either way. Ctrl-C stops a
+mesh at once (:func:`_gmsh_interruptible`).
 """
 
 import os
@@ -171,8 +174,8 @@ class CubeMesh:
 #: (docs/conduction.md).
 MESH_THREADS = 1
 
-#: Processes for the surface meshes (:func:`_mesh_surfaces`): 2 meshes the two halves of the
-#: surfaces at the same time, 1 one after the other; the mesh is the same. A study's pool
+#: Processes for the two halves of a mesh (:func:`_generate_split`, :func:`_mesh_surfaces`):
+#: 2 meshes them at the same time, 1 one after the other; the mesh is the same. A study's pool
 #: workers set it to 1 (two workers already use the two cores).
 MESH_PROCESSES = 2
 
@@ -284,12 +287,12 @@ def _build_mesh_once(geometry, res, threads, verbose, processes=1, split=False) 
     try:
         if caps is not None:
             try:
-                vols, solid_tags, cap_surfaces = _subgrid_model(g, caps, split_z=split_z)
-            except _GlueFailed as exc:
-                sys.stderr.write(f"mesh: the glued booleans failed ({exc}); again without glue\n")
-                gmsh.model.remove()
-                gmsh.model.add("cube")
-                vols, solid_tags, cap_surfaces = _subgrid_model(g, caps, False, split_z)
+                vols, solid_tags, cap_surfaces = _subgrid_booleans(g, caps, split_z)
+            except Exception as exc:  # gmsh raises plain Exception
+                if split_z is None:
+                    raise
+                # booleans that only the split has: the cube is meshed whole (_build_mesh)
+                raise _GmshFailed(f"the split cube's booleans failed: {exc}") from None
         else:
             vols, solid_tags = _fused_model(g)
         t_geo = time.perf_counter()
@@ -340,6 +343,9 @@ SPLIT_WINDOW = (0.4, 0.6)
 #: misses it by at least ``SPLIT_SPHERE_GAP_D``
 SPLIT_ANGLE_DEG = 15.0
 SPLIT_SPHERE_GAP_D = 0.01
+#: the least clearance (D) of the plane from the features of :func:`_split_height` (else the
+#: cube is meshed whole); the 4 D cubes of the paper beds have 0.002 and 0.006 D
+SPLIT_MIN_CLEARANCE_D = 1e-3
 
 
 def _split_height(g: CubeGeometry, caps: dict, sizes: np.ndarray) -> float | None:
@@ -349,8 +355,9 @@ def _split_height(g: CubeGeometry, caps: dict, sizes: np.ndarray) -> float | Non
     The clearance of each of 2001 heights in the window is its distance from: each sphere's
     band of heights where the plane would cut it at less than :data:`SPLIT_ANGLE_DEG` or pass
     within :data:`SPLIT_SPHERE_GAP_D` of it; the lowest and highest points of each cap's rim
-    (where the plane would cut off a sliver of a cap); the middle of each gap narrower than
-    0.1 D. Of the heights with at least half the best clearance, the one that best halves the
+    (where the plane would cut off a sliver of a cap) and of each circle where a side face of
+    the cube cuts a sphere; the middle of each gap narrower than 0.1 D. Of the heights with at
+    least half the best clearance and :data:`SPLIT_MIN_CLEARANCE_D`, the one that best halves the
     elements, estimated as the sum of 1 / size^3 of the size field ``sizes``
     (:meth:`SizeField.buffer`) at the centres of a 48^3 grid (on the 4 D cube of the 330 um
     bed it gave 0.529 of them below 2.09 D, the mesh 0.528)."""
@@ -367,6 +374,14 @@ def _split_height(g: CubeGeometry, caps: dict, sizes: np.ndarray) -> float | Non
     axes = np.vstack([caps["u"], caps["u"]])
     reach = np.tile(caps["b"], 2) * np.sqrt(np.maximum(0.0, 1.0 - axes[:, 2] ** 2))
     rims = np.concatenate([centres[:, 2] - reach, centres[:, 2] + reach])
+    # where the cube's side faces cut a sphere, the circle's lowest and highest points (a
+    # plane near them would leave a sliver of the sphere in the cube)
+    for axis in (0, 1):
+        for face in (0.0, L):
+            d = np.abs(x[:, axis] - face)
+            cut = d < r
+            rho = np.sqrt(r[cut] ** 2 - d[cut] ** 2)
+            rims = np.concatenate([rims, x[cut, 2] - rho, x[cut, 2] + rho])
     pairs, gap = _pairs(x, r, 0.1)
     narrow = (gap > 0) & (gap < 0.1)
     if narrow.any():
@@ -375,9 +390,9 @@ def _split_height(g: CubeGeometry, caps: dict, sizes: np.ndarray) -> float | Non
         rims = np.concatenate([rims, (x[i] + u * (r[i] + gap[narrow] / 2)[:, None])[:, 2]])
     clear = np.minimum(clear, np.min(np.abs(z[:, None] - rims[None, :]), axis=1, initial=np.inf))
     best = float(clear.max())
-    if best <= 0:
+    if best < SPLIT_MIN_CLEARANCE_D:
         return None
-    ok = np.nonzero(clear >= 0.5 * best)[0]
+    ok = np.nonzero(clear >= max(0.5 * best, SPLIT_MIN_CLEARANCE_D))[0]
     n = 48
     c = (np.arange(n) + 0.5) * L / n
     grid = np.stack(np.meshgrid(c, c, c, indexing="ij")).reshape(3, -1)
@@ -396,6 +411,20 @@ def _halves(vols: list[int], split_z: float) -> tuple[list[int], list[int]]:
     # boxes of curved shapes reach beyond them)
     lower = [t for t in vols if gmsh.model.occ.getCenterOfMass(3, t)[2] < split_z]
     return lower, [t for t in vols if t not in set(lower)]
+
+
+def _subgrid_booleans(g: CubeGeometry, caps: dict, split_z: float | None) -> tuple:
+    """:func:`_subgrid_model` glued, or, if a glued result fails its check, built again
+    without glue."""
+    import gmsh
+
+    try:
+        return _subgrid_model(g, caps, split_z=split_z)
+    except _GlueFailed as exc:
+        sys.stderr.write(f"mesh: the glued booleans failed ({exc}); again without glue\n")
+        gmsh.model.remove()
+        gmsh.model.add("cube")
+        return _subgrid_model(g, caps, False, split_z)
 
 
 def _return_freed_memory() -> None:
@@ -891,10 +920,10 @@ def _in_two_processes(
     with os.fdopen(fd, "rb") as fh:
         try:
             kind, value = pickle.load(fh)
-        except EOFError:
+        except (EOFError, pickle.UnpicklingError):
             kind, value = (
                 "error",
-                "the forked copy that meshed half of the cube ended without a result",
+                "the forked copy that meshed one half ended without a result",
             )
     if kind == "error":
         raise RuntimeError(value)
@@ -1045,7 +1074,8 @@ def _elements_from_gmsh() -> _Elements:
 
 
 class _SplitMismatch(Exception):
-    """The two halves of a split cube meshed a face on the plane differently."""
+    """The two halves of a split cube do not fit: a face on the plane meshed differently, or
+    an element with a node that neither half made."""
 
 
 def _merge_halves(tags: np.ndarray, coords: np.ndarray, halves: tuple[dict, dict]) -> _Elements:
