@@ -370,10 +370,9 @@ def _split_height(g: CubeGeometry, caps: dict, sizes: np.ndarray) -> float | Non
     t = np.abs(z[:, None] - x[over, 2][None, :])
     lo = r[over] * np.cos(np.radians(SPLIT_ANGLE_DEG))
     clear = np.min(np.maximum(lo - t, t - r[over] - SPLIT_SPHERE_GAP_D), axis=1, initial=np.inf)
-    centres = np.vstack([caps["cap_i"], caps["cap_j"]])
-    axes = np.vstack([caps["u"], caps["u"]])
-    reach = np.tile(caps["b"], 2) * np.sqrt(np.maximum(0.0, 1.0 - axes[:, 2] ** 2))
-    rims = np.concatenate([centres[:, 2] - reach, centres[:, 2] + reach])
+    heights = np.concatenate([caps["cap_i"][:, 2], caps["cap_j"][:, 2]])
+    reach = np.tile(_rim_reach(caps), 2)
+    rims = np.concatenate([heights - reach, heights + reach])
     # where the cube's side faces cut a sphere, the circle's lowest and highest points (a
     # plane near them would leave a sliver of the sphere in the cube)
     for axis in (0, 1):
@@ -409,8 +408,8 @@ def _halves(vols: list[int], split_z: float) -> tuple[list[int], list[int]]:
 
     # each volume lies on one side: its centre of mass says which (OpenCASCADE's bounding
     # boxes of curved shapes reach beyond them)
-    lower = [t for t in vols if gmsh.model.occ.getCenterOfMass(3, t)[2] < split_z]
-    return lower, [t for t in vols if t not in set(lower)]
+    below = {t for t in vols if gmsh.model.occ.getCenterOfMass(3, t)[2] < split_z}
+    return [t for t in vols if t in below], [t for t in vols if t not in below]
 
 
 def _subgrid_booleans(g: CubeGeometry, caps: dict, split_z: float | None) -> tuple:
@@ -621,13 +620,14 @@ def _subgrid_model(
     # (one per hole took 7.2 instead of 1.3 s on the 4 D cube of the 330 um bed); the rest lie
     # inside (one half)
     holes = [[c] for c in cyl]
+    across = _cylinders_across(caps, split_z) if split_z is not None else np.zeros(len(cyl), bool)
     crossing = []
     for k in range(len(cyl)):
         ends = np.array([caps["cap_i"][k], caps["cap_j"][k]])
         b = float(caps["b"][k])
         if not (np.all(ends - b > 1e-9) and np.all(ends + b < L - 1e-9)):
             crossing.append(k)
-        elif split_z is not None and _crosses(caps, k, split_z):
+        elif across[k]:
             crossing.append(k)
     if crossing:
         _, inside = occ.intersect([cyl[k] for k in crossing], occ.copy(boxes))
@@ -671,12 +671,18 @@ def _subgrid_model(
     return [t for _, t in gmsh.model.getEntities(3)], solid_tags, cap_surfaces
 
 
-def _crosses(caps: dict, k: int, z: float) -> bool:
-    """Whether the cylinder between the two caps of contact ``k`` reaches across the plane
-    ``z`` (its rims' lowest and highest points)."""
-    ends = np.array([caps["cap_i"][k][2], caps["cap_j"][k][2]])
-    reach = caps["b"][k] * np.sqrt(max(0.0, 1.0 - caps["u"][k][2] ** 2))
-    return bool(ends.min() - reach < z < ends.max() + reach)
+def _rim_reach(caps: dict) -> np.ndarray:
+    """How far (D) each contact's cap rims reach above and below their centres:
+    b sqrt(1 - u_z^2) for a rim of radius b about the axis u."""
+    return caps["b"] * np.sqrt(np.maximum(0.0, 1.0 - caps["u"][:, 2] ** 2))
+
+
+def _cylinders_across(caps: dict, z: float) -> np.ndarray:
+    """Whether the cylinder between the two caps of each contact reaches across the plane
+    ``z`` (between its rims' lowest and highest points)."""
+    ends = np.stack([caps["cap_i"][:, 2], caps["cap_j"][:, 2]], axis=1)
+    reach = _rim_reach(caps)
+    return (ends.min(axis=1) - reach < z) & (z < ends.max(axis=1) + reach)
 
 
 @contextmanager
@@ -987,7 +993,8 @@ def _generate_split(res: MeshResolution, halves: tuple[list[int], list[int]], pr
     bounds = [set(_boundary_surfaces(h)) for h in halves]
     plane = sorted(bounds[0] & bounds[1])
     try:
-        _mesh_only([t for _, t in gmsh.model.getEntities(2) if t not in set(plane)], plane)
+        on_plane = set(plane)
+        _mesh_only([t for _, t in gmsh.model.getEntities(2) if t not in on_plane], plane)
         tags, coords, _ = gmsh.model.mesh.getNodes()  # the same in both halves
         ours, theirs = _in_two_processes(
             lambda: _mesh_half(lower, plane), lambda: _mesh_half(upper, plane), processes
@@ -1024,10 +1031,11 @@ def _mesh_half(volumes: list[int], meshed: list[int]) -> dict:
     import gmsh
 
     surfaces = _boundary_surfaces(volumes)
+    meshed = set(meshed)
     # the surfaces ``meshed`` (the same triangles in both halves) are hidden from the 2D step,
     # which meshes only this half's own surfaces, and shown for the volumes
     gmsh.option.setNumber("Mesh.MeshOnlyVisible", 1)
-    _show(2, [t for t in surfaces if t not in set(meshed)])
+    _show(2, [t for t in surfaces if t not in meshed])
     _show(3, volumes)
     gmsh.model.mesh.generate(2)
     _show(2, surfaces)
