@@ -247,10 +247,10 @@ def test_split_cube_whose_booleans_fail_is_meshed_whole(monkeypatch, capsys):
     res = M.RESOLUTIONS["quick"].scaled(2.0)
     model = M._subgrid_model
 
-    def fragile(g, caps, glue=True, split_z=None):
-        if split_z is not None:
+    def fragile(g, caps, glue=True, z_range=None):
+        if z_range is not None:  # a half of the split cube
             raise Exception("OpenCASCADE exception")  # what gmsh raises
-        return model(g, caps, glue, split_z)
+        return model(g, caps, glue, z_range)
 
     monkeypatch.setattr(M, "_subgrid_model", fragile)
     fallback = M.build_mesh(geom, res)

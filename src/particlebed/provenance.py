@@ -42,7 +42,9 @@ NUMERICS = {
     # (mesh._generate_split; k_sg moved by up to 4.9e-5 over the full grid)
     # 8: the plane also keeps clear of the circles where the side faces cut spheres, and by at
     # least 1e-3 D (of the paper's cubes only the 23 um quick 3 D cube's plane moved)
-    "mesh": 8,
+    # 9: each half of a split cube built by its own booleans in its own process, the plane's
+    # mesh made by the lower half and copied onto the upper's (mesh._generate_split)
+    "mesh": 9,
     # 2: every gas element at its own Knudsen weight (no pore-size classes: k_sg -5e-4..+3e-4),
     # CG balanced with the solid pieces' coarse space, rtol 1e-7
     # 3: the V-cycle's Gauss-Seidel in two slabs at once (CG numbers the free nodes slab by

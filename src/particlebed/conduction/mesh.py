@@ -10,7 +10,7 @@ Meshing is deterministic: gmsh runs on one thread (:data:`MESH_THREADS`), so the
 and resolution give the same mesh, node for node, and the same k to the last bit (with two
 threads HXT's parallel insertion gave 37,393-37,582 elements for one SC cell and k_sg spread
 0.27 %). The two cores are used in a way that keeps the mesh the same: a subgrid cube of
-2 D or more is split at a plane and each half's surfaces and volumes are meshed by one
+2 D or more is split at a plane and each half is built (its booleans) and meshed by one
 process, one of them a forked copy (:func:`_generate_split`); other cubes have their surfaces
 meshed in two fixed halves the same way (:func:`_mesh_surfaces`). Either runs on two cores at
 the same time or on one, one after the other, with the same mesh either way. Ctrl-C stops a
@@ -268,8 +268,6 @@ class _NoSplit(Exception):
 
 
 def _build_mesh_once(geometry, res, threads, verbose, processes=1, split=False) -> CubeMesh:
-    import gmsh
-
     g = geometry
     L = g.edge_D
     t0 = time.perf_counter()
@@ -283,54 +281,64 @@ def _build_mesh_once(geometry, res, threads, verbose, processes=1, split=False) 
     if split and split_z is None:
         raise _NoSplit("no plane keeps clear")
     _init_gmsh(verbose, threads)
-    gmsh.model.add("cube")
     try:
-        if caps is not None:
-            try:
-                vols, solid_tags, cap_surfaces = _subgrid_booleans(g, caps, split_z)
-            except Exception as exc:  # gmsh raises plain Exception
-                if split_z is None:
-                    raise
-                # booleans that only the split has: the cube is meshed whole (_build_mesh)
-                raise _GmshFailed(f"the split cube's booleans failed: {exc}") from None
+        if split_z is None:
+            elements, vols, solid_tags, interfaces, cap_surfaces, t_geo = _mesh_whole(
+                g, caps, res, sizes, threads, processes
+            )
         else:
-            vols, solid_tags = _fused_model(g)
-        t_geo = time.perf_counter()
-        sizing.install(sizes)
-        try:
-            if split_z is None:
-                _generate(res, processes, in_halves=threads == 1)
-                elements = _elements_from_gmsh()
-            else:
-                elements = _generate_split(res, _halves(vols, split_z), processes)
-        except _SplitMismatch:
-            raise
-        except Exception as exc:  # gmsh raises plain Exception
-            raise _GmshFailed(str(exc)) from None
-        finally:
-            sizing.uninstall()
-        if elements.points.shape[1] == 0:
-            raise _GmshFailed("no nodes")
-        t_mesh = time.perf_counter()
-        pts, tets, solid, interface = _extract(elements, vols, solid_tags)
-        subgrid = _extract_caps(caps, cap_surfaces, elements, L) if caps is not None else {}
-        del elements
-        used = np.zeros(pts.shape[1], bool)
-        used[tets.ravel()] = True
-        if not used.all():  # nodes of no element (curves of removed faces): renumber
-            new = np.cumsum(used) - 1
-            pts, tets, interface = pts[:, used], new[tets], new[interface]
-            if subgrid:
-                subgrid["cap_triangles"] = new[subgrid["cap_triangles"]]
+            elements, vols, solid_tags, interfaces, cap_surfaces, t_geo = _generate_split(
+                g, caps, res, sizes, split_z, processes
+            )
     finally:
-        gmsh.model.remove()
         _return_freed_memory()
+    if elements.points.shape[1] == 0:
+        raise _GmshFailed("no nodes")
+    t_mesh = time.perf_counter()
+    pts, tets, solid, interface = _extract(elements, vols, solid_tags, interfaces)
+    subgrid = _extract_caps(caps, cap_surfaces, elements, L) if caps is not None else {}
+    del elements
+    used = np.zeros(pts.shape[1], bool)
+    used[tets.ravel()] = True
+    if not used.all():  # nodes of no element (curves of removed faces): renumber
+        new = np.cumsum(used) - 1
+        pts, tets, interface = pts[:, used], new[tets], new[interface]
+        if subgrid:
+            subgrid["cap_triangles"] = new[subgrid["cap_triangles"]]
     timings = {
         "geometry": t_geo - t0,
         "mesh": t_mesh - t_geo,
         "extract": time.perf_counter() - t_mesh,
     }
     return _finish(pts, tets, solid, interface, L, g.diameter_m, timings, **subgrid)
+
+
+def _mesh_whole(
+    g: CubeGeometry, caps: dict | None, res: MeshResolution, sizes: np.ndarray, threads, processes
+):
+    """Build and mesh the whole cube in gmsh (subgrid or resolved contacts) with the element
+    sizes ``sizes`` (:func:`_size_field`): its :class:`_Elements`, volumes, solid volumes,
+    solid-gas surfaces, caps' surfaces and the time its booleans were done."""
+    import gmsh
+
+    gmsh.model.add("cube")
+    try:
+        if caps is not None:
+            vols, solid_tags, cap_surfaces = _subgrid_booleans(g, caps)
+        else:
+            (vols, solid_tags), cap_surfaces = _fused_model(g), None
+        t_geo = time.perf_counter()
+        sizing.install(sizes)  # the current model's (after the booleans, which may rebuild it)
+        try:
+            _generate(res, processes, in_halves=threads == 1)
+        except Exception as exc:  # gmsh raises plain Exception
+            raise _GmshFailed(str(exc)) from None
+        finally:
+            sizing.uninstall()
+        interfaces = _interface_surfaces(vols, solid_tags)
+        return _elements_from_gmsh(), vols, solid_tags, interfaces, cap_surfaces, t_geo
+    finally:
+        gmsh.model.remove()
 
 
 #: A subgrid cube of at least this edge (D) is split at a horizontal plane near its middle
@@ -402,28 +410,21 @@ def _split_height(g: CubeGeometry, caps: dict, sizes: np.ndarray) -> float | Non
     return float(z[ok[np.argmin(np.abs(below / per_slice.sum() - 0.5))]])
 
 
-def _halves(vols: list[int], split_z: float) -> tuple[list[int], list[int]]:
-    """The volumes below and above the plane ``split_z``."""
-    import gmsh
-
-    # each volume lies on one side: its centre of mass says which (OpenCASCADE's bounding
-    # boxes of curved shapes reach beyond them)
-    below = {t for t in vols if gmsh.model.occ.getCenterOfMass(3, t)[2] < split_z}
-    return [t for t in vols if t in below], [t for t in vols if t not in below]
-
-
-def _subgrid_booleans(g: CubeGeometry, caps: dict, split_z: float | None) -> tuple:
+def _subgrid_booleans(
+    g: CubeGeometry, caps: dict, z_range: tuple[float, float] | None = None
+) -> tuple:
     """:func:`_subgrid_model` glued, or, if a glued result fails its check, built again
     without glue."""
     import gmsh
 
     try:
-        return _subgrid_model(g, caps, split_z=split_z)
+        return _subgrid_model(g, caps, z_range=z_range)
     except _GlueFailed as exc:
         sys.stderr.write(f"mesh: the glued booleans failed ({exc}); again without glue\n")
+        name = gmsh.model.getCurrent()
         gmsh.model.remove()
-        gmsh.model.add("cube")
-        return _subgrid_model(g, caps, False, split_z)
+        gmsh.model.add(name)
+        return _subgrid_model(g, caps, False, z_range)
 
 
 def _return_freed_memory() -> None:
@@ -568,12 +569,16 @@ GAP_CLASS_RATIO = 1.5
 
 
 def _subgrid_model(
-    g: CubeGeometry, caps: dict, glue: bool = True, split_z: float | None = None
+    g: CubeGeometry, caps: dict, glue: bool = True, z_range: tuple[float, float] | None = None
 ) -> tuple[list[int], set[int], list]:
     """Spheres cut at their caps (the cylinder of radius b between the two caps of each contact
     is taken out: the neck, the film and the caps' lenses), cut by the cube, the cube fragmented
     with them; the cylinders' volumes are removed from the model (not meshed). Returns the
     volumes, the solid ones, and per contact the cap surfaces of each side.
+
+    With ``z_range`` (z0, z1 in D) only the slab of the cube between these heights is built,
+    one half of a split cube (:func:`_generate_split`): the spheres and cylinders that reach
+    into it, cut by its box; the shapes are the whole cube's there.
 
     With ``glue`` the cuts at the caps and the fragment use OpenCASCADE's glue option (shift):
     their shapes meet only in coinciding faces and edges (a cap and its cylinder's end, a
@@ -585,49 +590,48 @@ def _subgrid_model(
 
     occ = gmsh.model.occ
     L = g.edge_D
-    cyl = []
+    z0, z1 = (0.0, L) if z_range is None else z_range
+    n = len(caps["i"])
+    wanted = np.ones(n, bool)
+    spheres = np.ones(len(g.radii_D), bool)
+    if z_range is not None:  # what reaches into the slab
+        ends = np.stack([caps["cap_i"][:, 2], caps["cap_j"][:, 2]], axis=1)
+        reach = _rim_reach(caps)
+        wanted = (ends.min(axis=1) - reach < z1) & (ends.max(axis=1) + reach > z0)
+        spheres = (g.centres_D[:, 2] - g.radii_D < z1) & (g.centres_D[:, 2] + g.radii_D > z0)
+    cyl: dict[int, tuple] = {}
     tools: dict[int, list] = {}
     b_of: dict[int, list[float]] = {}  # the cap radii of each sphere
-    for k in range(len(caps["i"])):
+    for k in np.nonzero(wanted)[0]:
         p0, p1 = caps["cap_i"][k], caps["cap_j"][k]
-        c = occ.addCylinder(*p0, *(p1 - p0), float(caps["b"][k]))
-        cyl.append((3, c))
+        cyl[k] = (3, occ.addCylinder(*p0, *(p1 - p0), float(caps["b"][k])))
         for s in (int(caps["i"][k]), int(caps["j"][k])):
-            tools.setdefault(s, []).append((3, c))
+            tools.setdefault(s, []).append(cyl[k])
             b_of.setdefault(s, []).append(float(caps["b"][k]))
     pieces = []
     with _glue(glue):
-        for s, (c, r) in enumerate(zip(g.centres_D, g.radii_D, strict=True)):
-            sph = (3, occ.addSphere(*c, r))
+        for s in np.nonzero(spheres)[0]:
+            r = float(g.radii_D[s])
+            sph = (3, occ.addSphere(*g.centres_D[s], r))
             if s in tools:
                 out, _ = occ.cut([sph], tools[s], removeTool=False)
                 if glue:
-                    _check_capped(out, float(r), b_of[s])
+                    _check_capped(out, r, b_of[s])
                 pieces += out
             else:
                 pieces.append(sph)
-    boxes = [(3, occ.addBox(0, 0, 0, L, L, L))]
-    if split_z is not None:
-        # the cube as two half boxes: the boolean that cuts a piece by the cube also cuts it
-        # at the plane (one part in each box)
-        occ.remove(boxes)
-        boxes = [
-            (3, occ.addBox(0, 0, 0, L, L, split_z)),
-            (3, occ.addBox(0, 0, split_z, L, L, L - split_z)),
-        ]
+    boxes = [(3, occ.addBox(0, 0, z0, L, L, z1 - z0))]
     solid, _ = occ.intersect(pieces, occ.copy(boxes))
-    # the holes that reach out of the cube (or across the plane) cut by it, all in one boolean
-    # (one per hole took 7.2 instead of 1.3 s on the 4 D cube of the 330 um bed); the rest lie
-    # inside (one half)
-    holes = [[c] for c in cyl]
-    across = _cylinders_across(caps, split_z) if split_z is not None else np.zeros(len(cyl), bool)
+    # the holes that reach out of the box cut by it, all in one boolean (one per hole took 7.2
+    # instead of 1.3 s on the 4 D cube of the 330 um bed); the rest lie inside
+    holes: list[list] = [[] for _ in range(n)]
+    lo, hi = np.array([0.0, 0.0, z0]) + 1e-9, np.array([L, L, z1]) - 1e-9
     crossing = []
-    for k in range(len(cyl)):
-        ends = np.array([caps["cap_i"][k], caps["cap_j"][k]])
+    for k, c in cyl.items():
+        holes[k] = [c]
+        ends_k = np.array([caps["cap_i"][k], caps["cap_j"][k]])
         b = float(caps["b"][k])
-        if not (np.all(ends - b > 1e-9) and np.all(ends + b < L - 1e-9)):
-            crossing.append(k)
-        elif across[k]:
+        if not (np.all(ends_k - b > lo) and np.all(ends_k + b < hi)):
             crossing.append(k)
     if crossing:
         _, inside = occ.intersect([cyl[k] for k in crossing], occ.copy(boxes))
@@ -640,16 +644,16 @@ def _subgrid_model(
     occ.synchronize()
     nb = len(boxes)
     if glue:
-        _check_fragment(mapping[nb:], volumes, L)
+        _check_fragment(mapping[nb:], volumes, L * L * (z1 - z0))
     ns = len(solid)
     solid_tags = {t for m in mapping[nb : nb + ns] for _, t in m}
     hole_of = {}
-    n = nb + ns
+    m = nb + ns
     for k, hs in enumerate(holes):
         for _ in hs:
-            for _, t in mapping[n]:
+            for _, t in mapping[m]:
                 hole_of[t] = k
-            n += 1
+            m += 1
     cap_surfaces: list[list[list[int]]] = [[[], []] for _ in holes]
     for t, k in hole_of.items():
         for _, srf in gmsh.model.getBoundary([(3, t)], oriented=False):
@@ -667,7 +671,6 @@ def _subgrid_model(
     ]
     if loose:
         gmsh.model.removeEntities(loose)
-    caps["surfaces"] = cap_surfaces
     return [t for _, t in gmsh.model.getEntities(3)], solid_tags, cap_surfaces
 
 
@@ -675,14 +678,6 @@ def _rim_reach(caps: dict) -> np.ndarray:
     """How far (D) each contact's cap rims reach above and below their centres:
     b sqrt(1 - u_z^2) for a rim of radius b about the axis u."""
     return caps["b"] * np.sqrt(np.maximum(0.0, 1.0 - caps["u"][:, 2] ** 2))
-
-
-def _cylinders_across(caps: dict, z: float) -> np.ndarray:
-    """Whether the cylinder between the two caps of each contact reaches across the plane
-    ``z`` (between its rims' lowest and highest points)."""
-    ends = np.stack([caps["cap_i"][:, 2], caps["cap_j"][:, 2]], axis=1)
-    reach = _rim_reach(caps)
-    return (ends.min(axis=1) - reach < z) & (z < ends.max(axis=1) + reach)
 
 
 @contextmanager
@@ -722,10 +717,11 @@ def _check_capped(out: list, radius_D: float, cap_radii_D: list[float], rtol=1e-
         )
 
 
-def _check_fragment(mapping: list, volumes: list[float], edge_D: float, rtol=1e-5) -> None:
-    """After the cube is fragmented with the solids and holes, each of these is one volume of
-    its volume before, and the model's volumes fill the cube once, to ``rtol`` (a 3 D cube's
-    volumes summed to 1.2e-6 below 27 whether glued or not); else :class:`_GlueFailed`."""
+def _check_fragment(mapping: list, volumes: list[float], box_volume: float, rtol=1e-5) -> None:
+    """After the cube (or a slab of it, of ``box_volume``) is fragmented with the solids and
+    holes, each of these is one volume of its volume before, and the model's volumes fill the
+    box once, to ``rtol`` (a 3 D cube's volumes summed to 1.2e-6 below 27 whether glued or
+    not); else :class:`_GlueFailed`."""
     import gmsh
 
     occ = gmsh.model.occ
@@ -734,8 +730,8 @@ def _check_fragment(mapping: list, volumes: list[float], edge_D: float, rtol=1e-
         if len(parts) != 1 or abs(got - before) > rtol * before:
             raise _GlueFailed(f"a piece of {before:.9g} came out as {len(parts)} of {got:.9g}")
     total = sum(occ.getMass(3, t) for _, t in gmsh.model.getEntities(3))
-    if abs(total - edge_D**3) > rtol * edge_D**3:
-        raise _GlueFailed(f"the volumes sum to {total:.9g}, the cube is {edge_D**3:.9g}")
+    if abs(total - box_volume) > rtol * box_volume:
+        raise _GlueFailed(f"the volumes sum to {total:.9g}, the box is {box_volume:.9g}")
 
 
 def _extract_caps(caps: dict, cap_surfaces: list, elements: "_Elements", edge_D: float) -> dict:
@@ -860,7 +856,9 @@ def _mesh_surfaces(processes: int) -> None:
         return [_surface_mesh(s) for s in theirs]
 
     try:
-        _, meshes = _in_two_processes(lambda: _mesh_only(theirs, ours), copy, processes)
+        _, meshes = _in_two_processes(
+            lambda send: send(None) or _mesh_only(theirs, ours), lambda _: copy(), processes
+        )
     finally:
         gmsh.model.setVisibility(gmsh.model.getEntities(2), 1)
         gmsh.option.setNumber("Mesh.MeshOnlyVisible", 0)
@@ -875,18 +873,25 @@ def _mesh_surfaces(processes: int) -> None:
 
 
 def _in_two_processes(
-    ours: Callable[[], object], theirs: Callable[[], object], processes: int
+    ours: Callable[[Callable[[object], None]], object],
+    theirs: Callable[[Callable[[], object]], object],
+    processes: int,
 ) -> tuple[object, object]:
-    """``(ours(), theirs())``, ``theirs`` run in a forked copy of this process and its result
-    pickled back through an unlinked file, ``ours`` here.
+    """``(ours(send), theirs(receive))``, ``theirs`` run in a forked copy of this process and
+    its result pickled back through an unlinked file, ``ours`` here. ``ours`` hands one object
+    to the copy with ``send(obj)`` (once; if it does not, ``None`` when it returns), which the
+    copy's ``receive()`` waits for.
 
     Both start from the same state (the fork's copy of the gmsh model and of the heap) either
-    way: with ``processes`` 2 at the same time, with 1 this process waits for the copy before
-    it runs ``ours``, so the results are the same for 1 and 2. An error in the copy is raised
-    here as RuntimeError with its message."""
-    # an unlinked file: nothing is left behind whichever process ends how
+    way: with ``processes`` 2 at the same time; with 1 the copy waits for ``send`` before it
+    starts and this process waits in ``send`` until the copy has ended, so the results are the
+    same for 1 and 2. An error in the copy is raised here as RuntimeError with its message."""
+    # unlinked files: nothing is left behind whichever process ends how
     fd, path = tempfile.mkstemp(prefix="particlebed-mesh-", suffix=".pickle")
     os.unlink(path)
+    hand, path = tempfile.mkstemp(prefix="particlebed-mesh-", suffix=".pickle")
+    os.unlink(path)
+    ready, signal_ready = os.pipe()
     parent = os.getpid()
     with warnings.catch_warnings():
         # Python >= 3.12 warns about fork in a process with threads (BLAS, numba): the copy
@@ -896,23 +901,47 @@ def _in_two_processes(
     if pid == 0:  # the copy: do its part, write it, and end without returning to the caller
         try:
             _end_with_parent(parent)
+            os.close(signal_ready)
+
+            def receive() -> object:
+                if not os.read(ready, 1):
+                    raise RuntimeError("the other half ended before it handed over")
+                os.lseek(hand, 0, os.SEEK_SET)
+                with os.fdopen(os.dup(hand), "rb") as fh:
+                    return pickle.load(fh)
+
             try:
-                payload = ("result", theirs())
+                if processes == 1:
+                    first = receive()
+                    payload = ("result", theirs(lambda: first))
+                else:
+                    payload = ("result", theirs(receive))
             except BaseException as exc:  # noqa: BLE001 - sent to the parent, which raises it
                 payload = ("error", str(exc))
             with os.fdopen(fd, "wb") as fh:
                 pickle.dump(payload, fh, protocol=pickle.HIGHEST_PROTOCOL)
         finally:
             os._exit(0)
-    # this process does the same in the same order with 1 or 2 processes (its part, then the
-    # copy's result): the copy only ever waits for, or runs beside, this part
-    waited = processes == 1
-    try:
-        if waited:
+    os.close(ready)
+    state = {"sent": False, "waited": False}
+
+    def send(obj: object) -> None:
+        if state["sent"]:
+            raise RuntimeError("handed over twice")
+        with os.fdopen(os.dup(hand), "wb") as fh:
+            pickle.dump(obj, fh, protocol=pickle.HIGHEST_PROTOCOL)
+        os.write(signal_ready, b"1")
+        state["sent"] = True
+        if processes == 1:
             os.waitpid(pid, 0)
-        result = ours()
+            state["waited"] = True
+
+    try:
+        result = ours(send)
+        if not state["sent"]:
+            send(None)
     except BaseException:
-        if not waited:  # this part failed: the copy is not needed
+        if not state["waited"]:  # this part failed: the copy is not needed
             try:
                 os.kill(pid, signal.SIGKILL)
             except ProcessLookupError:
@@ -920,17 +949,16 @@ def _in_two_processes(
         os.close(fd)
         raise
     finally:
-        if not waited:
+        os.close(signal_ready)
+        os.close(hand)
+        if not state["waited"]:
             os.waitpid(pid, 0)
     os.lseek(fd, 0, os.SEEK_SET)  # the copy wrote through the same open file
     with os.fdopen(fd, "rb") as fh:
         try:
             kind, value = pickle.load(fh)
         except (EOFError, pickle.UnpicklingError):
-            kind, value = (
-                "error",
-                "the forked copy that meshed one half ended without a result",
-            )
+            kind, value = ("error", "the forked copy that meshed one half ended without a result")
     if kind == "error":
         raise RuntimeError(value)
     return result, value
@@ -971,98 +999,265 @@ def _surface_mesh(surface: int) -> tuple:
     return surface, tags, coords, params, nodes[0]
 
 
-def _generate_split(res: MeshResolution, halves: tuple[list[int], list[int]], processes: int):
-    """Mesh gmsh's current model, split at a plane into the volumes ``halves`` (lower,
-    upper): the curves and the faces on the plane here, then each half's other surfaces and
-    its volumes by one process, one of them a forked copy of this one
-    (:func:`_in_two_processes`). Returns the :class:`_Elements` of the whole; the mesh is the
-    same for ``processes`` 1 and 2.
+def _generate_split(
+    g: CubeGeometry, caps: dict, res: MeshResolution, sizes: np.ndarray, split_z: float, processes
+):
+    """Build and mesh the cube split at the plane ``split_z``: each half (a slab) built by its
+    own booleans and meshed by one process, the upper half in a forked copy of this one
+    (:func:`_in_two_processes`). Returns what :func:`_mesh_whole` returns, for the whole; the
+    mesh is the same for ``processes`` 1 and 2.
 
-    The faces on the plane are meshed before the fork because gmsh's mesh of a surface
-    depends on what the process meshed before it: meshed by each half after its own surfaces,
-    a face on the plane came out with the same nodes in both on one cube and 5e-4 D apart on
-    another."""
+    The faces on the plane are meshed once, by the lower half, before its other surfaces, and
+    handed to the upper half, which puts the same nodes and triangles on its own faces there
+    (:func:`_copy_plane`): gmsh's mesh of a surface depends on what the process meshed before
+    it, so each half meshing them would not give the same (5e-4 D apart on one cube)."""
+    L = g.edge_D
+    try:
+        lower, upper = _in_two_processes(
+            lambda send: _mesh_slab(g, caps, res, sizes, (0.0, split_z), send=send),
+            lambda receive: _mesh_slab(g, caps, res, sizes, (split_z, L), receive=receive),
+            processes,
+        )
+    except (_SplitMismatch, _GmshFailed):
+        raise
+    except Exception as exc:  # gmsh raises plain Exception; the copy's errors: RuntimeError
+        raise _GmshFailed(str(exc)) from None
+    return (*_merge_halves(lower, upper), lower["booleans_done"])
+
+
+def _mesh_slab(g, caps, res, sizes, z_range, send=None, receive=None) -> dict:
+    """Build the slab ``z_range`` of the cube and mesh it, in gmsh's model "slab". The lower
+    slab (``send``) meshes its curves and its faces on the plane first and sends them
+    (:func:`_plane_mesh`); the upper one (``receive``) copies them onto its own. Returns its
+    nodes, elements, volumes, solid volumes, solid-gas surfaces and caps' surfaces, and the
+    node tags it copied."""
     import gmsh
 
-    _mesh_options(res)
-    # gmsh renumbers all nodes after each generate by default: the nodes made before the fork
-    # would have other tags in each half
-    gmsh.option.setNumber("Mesh.Renumber", 0)
-    gmsh.model.mesh.generate(1)
-    lower, upper = halves
-    bounds = [set(_boundary_surfaces(h)) for h in halves]
-    plane = sorted(bounds[0] & bounds[1])
+    gmsh.model.add("slab")
     try:
-        on_plane = set(plane)
-        _mesh_only([t for _, t in gmsh.model.getEntities(2) if t not in on_plane], plane)
-        tags, coords, _ = gmsh.model.mesh.getNodes()  # the same in both halves
-        ours, theirs = _in_two_processes(
-            lambda: _mesh_half(lower, plane), lambda: _mesh_half(upper, plane), processes
-        )
+        try:
+            vols, solid_tags, cap_surfaces = _subgrid_booleans(g, caps, z_range)
+        except Exception as exc:  # gmsh raises plain Exception
+            raise _GmshFailed(f"the split cube's booleans failed: {exc}") from None
+        done = time.perf_counter()
+        sizing.install(sizes)
+        _mesh_options(res)
+        # gmsh renumbers all nodes after each generate by default: the plane's would change
+        gmsh.option.setNumber("Mesh.Renumber", 0)
+        faces = _plane_faces(z_range[1] if send is not None else z_range[0])
+        others = [t for _, t in gmsh.model.getEntities(2) if t not in set(faces)]
+        copied = (np.zeros(0, np.int64), np.zeros(0, np.int64))
+        if send is not None:
+            gmsh.model.mesh.generate(1)
+            _mesh_only(others, faces)
+            send(_plane_mesh(faces))
+            _mesh_only(faces, others)
+        else:
+            copied = _copy_plane(receive(), faces, lambda: _mesh_only(faces, others))
+        gmsh.model.setVisibility(gmsh.model.getEntities(2), 1)  # not the upper's plane curves
+        gmsh.option.setNumber("Mesh.MeshOnlyEmpty", 1)  # the surfaces are meshed: keep them
+        gmsh.model.mesh.generate(3)
+        elements = _elements_from_gmsh()
+        return {
+            "points": elements.points,
+            "tags": elements.tags,
+            "tets": elements.tets,
+            "triangles": elements.triangles,
+            "vols": vols,
+            "solid_tags": solid_tags,
+            "interfaces": _interface_surfaces(vols, solid_tags),
+            "cap_surfaces": cap_surfaces,
+            "copied": copied,
+            "booleans_done": done,
+        }
     finally:
-        for dim in (2, 3):
-            gmsh.model.setVisibility(gmsh.model.getEntities(dim), 1)
+        sizing.uninstall()
         gmsh.option.setNumber("Mesh.MeshOnlyVisible", 0)
         gmsh.option.setNumber("Mesh.MeshOnlyEmpty", 0)
         gmsh.option.setNumber("Mesh.Renumber", 1)
-    return _merge_halves(tags, coords.reshape(-1, 3), (ours, theirs))
+        gmsh.model.remove()
 
 
-def _show(dim: int, tags: list[int]) -> None:
-    """Show only the entities ``tags`` of dimension ``dim`` (for Mesh.MeshOnlyVisible)."""
+def _plane_faces(z: float, tol: float = 1e-6) -> list[int]:
+    """The surfaces of gmsh's current model that lie in the plane at height ``z`` (D)."""
     import gmsh
 
-    gmsh.model.setVisibility(gmsh.model.getEntities(dim), 0)
-    gmsh.model.setVisibility([(dim, t) for t in tags], 1)
+    out = []
+    for _, t in gmsh.model.getEntities(2):
+        _, _, z_lo, _, _, z_hi = gmsh.model.getBoundingBox(2, t)
+        if z_hi - z_lo < tol and abs(0.5 * (z_lo + z_hi) - z) < tol:
+            out.append(t)
+    return out
 
 
-def _boundary_surfaces(volumes: list[int]) -> list[int]:
+def _plane_entities(faces: list[int]) -> tuple[list[int], list[int]]:
+    """The curves and the points that bound the ``faces``."""
     import gmsh
 
-    dimtags = gmsh.model.getBoundary([(3, v) for v in volumes], combined=False, oriented=False)
-    return sorted({abs(t) for _, t in dimtags})
+    curves = gmsh.model.getBoundary([(2, f) for f in faces], combined=False, oriented=False)
+    curves = sorted({abs(t) for _, t in curves})
+    points = gmsh.model.getBoundary([(1, c) for c in curves], combined=False, oriented=False)
+    return curves, sorted({abs(t) for _, t in points})
 
 
-def _mesh_half(volumes: list[int], meshed: list[int]) -> dict:
-    """Mesh the ``volumes`` of gmsh's current model and their boundary surfaces (its curves
-    and the surfaces ``meshed`` already meshed), nothing else; returns, by dimension and tag,
-    each surface's and volume's nodes made here (tags, coordinates n x 3) and elements (node
-    tags)."""
+def _entity_key(dim: int, tag: int) -> np.ndarray:
+    """Where an entity lies, to find it in another model: a point's coordinates, a curve's or
+    a face's centre of mass and its length or area."""
     import gmsh
 
-    surfaces = _boundary_surfaces(volumes)
-    meshed = set(meshed)
-    # the surfaces ``meshed`` (the same triangles in both halves) are hidden from the 2D step,
-    # which meshes only this half's own surfaces, and shown for the volumes
-    gmsh.option.setNumber("Mesh.MeshOnlyVisible", 1)
-    _show(2, [t for t in surfaces if t not in meshed])
-    _show(3, volumes)
-    gmsh.model.mesh.generate(2)
-    _show(2, surfaces)
-    gmsh.option.setNumber("Mesh.MeshOnlyEmpty", 1)  # the surfaces are meshed: keep them
-    gmsh.model.mesh.generate(3)
-    out: dict = {2: {}, 3: {}}
-    for dim, entities in ((2, surfaces), (3, sorted(volumes))):
-        for t in entities:
-            if t in meshed:
-                tags, coords = np.zeros(0, np.uint64), np.zeros((0, 3))
+    if dim == 0:
+        return np.array(gmsh.model.getValue(0, tag, []))
+    com = gmsh.model.occ.getCenterOfMass(dim, tag)
+    return np.array([*com, gmsh.model.occ.getMass(dim, tag)])
+
+
+def _plane_mesh(faces: list[int]) -> dict:
+    """The mesh of the ``faces`` on the plane and of their curves and points (meshed), by
+    entity: its key (:func:`_entity_key`), its own nodes' tags and coordinates (n x 3), and
+    its elements' node tags (lines of a curve in its order, triangles of a face)."""
+    import gmsh
+
+    curves, points = _plane_entities(faces)
+    out: dict = {}
+    for dim, tags in ((0, points), (1, curves), (2, faces)):
+        out[dim] = []
+        for t in tags:
+            nodes, xyz, _ = gmsh.model.mesh.getNodes(dim, t, includeBoundary=False)
+            elements = np.zeros(0, np.uint64)
+            if dim:
+                _, _, enodes = gmsh.model.mesh.getElements(dim, t)
+                elements = enodes[0] if len(enodes) else elements
+            out[dim].append((_entity_key(dim, t), nodes, np.reshape(xyz, (-1, 3)), elements))
+    return out
+
+
+def _match(keys_here: list[np.ndarray], keys_there: list[np.ndarray], what: str) -> np.ndarray:
+    """For each entity here, the one there with the same key (to 1e-7), else
+    :class:`_SplitMismatch`."""
+    if len(keys_here) != len(keys_there):
+        raise _SplitMismatch(f"the halves have {len(keys_here)} and {len(keys_there)} {what}")
+    if not keys_here:
+        return np.zeros(0, np.int64)
+    here, there = np.array(keys_here), np.array(keys_there)
+    dist = np.abs(here[:, None, :] - there[None, :, :]).max(axis=2)
+    match = np.argmin(dist, axis=1)
+    if dist[np.arange(len(here)), match].max() > 1e-7 or len(set(match)) != len(match):
+        raise _SplitMismatch(f"the halves' {what} on the plane do not match")
+    return match
+
+
+def _copy_plane(
+    plane: dict, faces: list[int], mesh_surfaces: Callable[[], None]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Put the lower half's mesh of the plane (:func:`_plane_mesh`) on the ``faces`` on the
+    plane of gmsh's current model (the upper half) and on their curves and points: the curves
+    and points first, then this model's other curves are meshed and ``mesh_surfaces`` meshes
+    its other surfaces, then the faces (a 2D step empties faces meshed before it, even hidden
+    ones). The plane's curves are left hidden, ``Mesh.MeshOnlyVisible`` on: so for the rest.
+    Returns the tags here of the copied nodes and their tags in the lower half."""
+    import gmsh
+
+    mesh = gmsh.model.mesh
+    curves, points = _plane_entities(faces)
+    here: list[np.ndarray] = []  # the copied nodes' tags here, by entity
+    there: list[np.ndarray] = []  # and in the lower half
+    for dim, tags in ((0, points), (1, curves)):
+        match = _match([_entity_key(dim, t) for t in tags], [e[0] for e in plane[dim]], f"{dim}D")
+        for t, j in zip(tags, match, strict=True):
+            _, nodes, xyz, _ = plane[dim][j]
+            if dim == 0:
+                mesh.addNodes(0, t, [], xyz.ravel())
+                order = np.arange(len(nodes))
             else:
-                tags, coords, _ = gmsh.model.mesh.getNodes(dim, t, includeBoundary=False)
-            types, _, nodes = gmsh.model.mesh.getElements(dim, t)
-            if list(types) != [2 if dim == 2 else 4]:
-                raise RuntimeError(f"entity ({dim}, {t}): element types {list(types)}")
-            out[dim][t] = (tags, np.asarray(coords).reshape(-1, 3), nodes[0])
+                order = _copy_curve(t, xyz)
+            here.append(np.asarray(mesh.getNodes(dim, t, False)[0], np.int64))
+            there.append(np.asarray(nodes, np.int64)[order])
+    # this half's own curves. The plane's stay hidden from here on: gmsh counts a model's
+    # curves meshed only if every visible one was meshed by gmsh, and meshes them all again
+    # (emptying every surface) at each later step if not
+    gmsh.option.setNumber("Mesh.MeshOnlyVisible", 1)
+    gmsh.model.setVisibility([(1, c) for c in curves], 0)
+    mesh.generate(1)
+    for (dim, t), own in zip(
+        [(0, p) for p in points] + [(1, c) for c in curves], here, strict=True
+    ):
+        if not np.array_equal(np.asarray(mesh.getNodes(dim, t, False)[0], np.int64), own):
+            raise _SplitMismatch(f"gmsh meshed the copied entity ({dim}, {t}) again")
+    mesh_surfaces()
+    lower_to_here = dict(
+        zip(np.concatenate(there).tolist(), np.concatenate(here).tolist(), strict=True)
+    )
+    match = _match([_entity_key(2, t) for t in faces], [e[0] for e in plane[2]], "faces")
+    for t, j in zip(faces, match, strict=True):
+        _, nodes, xyz, triangles = plane[2][j]
+        mesh.addNodes(2, t, [], xyz.ravel(), gmsh.model.getParametrization(2, t, xyz.ravel()))
+        new = np.asarray(mesh.getNodes(2, t, False)[0], np.int64)
+        lower_to_here.update(zip(np.asarray(nodes, np.int64).tolist(), new.tolist(), strict=True))
+        here.append(new)
+        there.append(np.asarray(nodes, np.int64))
+        try:
+            local = [lower_to_here[int(v)] for v in triangles]
+        except KeyError:
+            raise _SplitMismatch(f"face {t} of the plane has a node of no copied entity") from None
+        mesh.addElementsByType(t, 2, [], local)
+    if not here:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    return np.concatenate(here), np.concatenate(there)
+
+
+def _copy_curve(curve: int, xyz: np.ndarray) -> np.ndarray:
+    """Put nodes at ``xyz`` (n x 3, inside the curve) on ``curve`` of gmsh's current model, in
+    the order of its parameter, and the lines that join them and its end points' nodes
+    (already there). Returns that order (indices into ``xyz``)."""
+    import gmsh
+
+    u = np.asarray(gmsh.model.getParametrization(1, curve, xyz.ravel()))
+    order = np.argsort(u, kind="stable")
+    n = len(order)
+    if n and not (np.array_equal(order, np.arange(n)) or np.array_equal(order, np.arange(n)[::-1])):
+        raise _SplitMismatch(f"curve {curve} of the plane is not the other half's")
+    ends = []
+    lo, hi = gmsh.model.getParametrizationBounds(1, curve)
+    _, bounds = gmsh.model.getAdjacencies(1, curve)
+    for end in (lo[0], hi[0]):
+        x = np.array(gmsh.model.getValue(1, curve, [end]))
+        near = [(np.abs(np.array(gmsh.model.getValue(0, p, [])) - x).max(), p) for p in bounds]
+        dist, point = min(near)
+        end_nodes = gmsh.model.mesh.getNodes(0, int(point))[0]
+        if dist > 1e-7 or len(end_nodes) != 1:
+            raise _SplitMismatch(f"curve {curve} of the plane: no node at its end")
+        ends.append(int(end_nodes[0]))
+    gmsh.model.mesh.addNodes(1, curve, [], xyz[order].ravel(), u[order])
+    inner = gmsh.model.mesh.getNodes(1, curve, False)[0]
+    chain = np.array([ends[0], *inner, ends[1]], np.uint64)
+    lines = np.column_stack([chain[:-1], chain[1:]]).ravel()
+    gmsh.model.mesh.addElementsByType(curve, 1, [], lines)
+    return order
+
+
+def _interface_surfaces(vols: list[int], solid_tags: set[int]) -> list[int]:
+    """The surfaces of gmsh's current model between a solid and a gas volume of ``vols``."""
+    import gmsh
+
+    out = []
+    present = set(vols)  # adjacencies may still name removed volumes (subgrid holes)
+    for _, s in gmsh.model.getEntities(2):
+        up = [u for u in gmsh.model.getAdjacencies(2, s)[0] if u in present]
+        if len(up) == 2 and {u in solid_tags for u in up} == {True, False}:
+            out.append(s)
     return out
 
 
 @dataclass
 class _Elements:
     """A mesh as arrays: ``points`` (3 x n, D), each volume's tetrahedra (4 x m) and each
-    surface's triangles (3 x k) as indices into ``points``, by gmsh tag."""
+    surface's triangles (3 x k) as indices into ``points``, by gmsh tag; ``tags``, where
+    known, gmsh's tag of each point."""
 
     points: np.ndarray
     tets: dict[int, np.ndarray]
     triangles: dict[int, np.ndarray]
+    tags: np.ndarray | None = None
 
 
 def _elements_from_gmsh() -> _Elements:
@@ -1070,9 +1265,9 @@ def _elements_from_gmsh() -> _Elements:
     import gmsh
 
     tags, coords, _ = gmsh.model.mesh.getNodes()
-    index = np.full(int(tags.max()) + 1, -1, np.int64)
+    index = np.full(int(tags.max(initial=0)) + 1, -1, np.int64)
     index[tags.astype(np.int64)] = np.arange(len(tags))
-    out = _Elements(coords.reshape(-1, 3).T.copy(), {}, {})
+    out = _Elements(coords.reshape(-1, 3).T.copy(), {}, {}, tags.astype(np.int64))
     for dim, store, n in ((3, out.tets, 4), (2, out.triangles, 3)):
         for _, t in gmsh.model.getEntities(dim):
             _, _, enodes = gmsh.model.mesh.getElements(dim, t)
@@ -1082,43 +1277,46 @@ def _elements_from_gmsh() -> _Elements:
 
 
 class _SplitMismatch(Exception):
-    """The two halves of a split cube do not fit: a face on the plane meshed differently, or
-    an element with a node that neither half made."""
+    """The two halves of a split cube do not fit: their entities on the plane differ, or gmsh
+    did not keep the copied mesh of the plane."""
 
 
-def _merge_halves(tags: np.ndarray, coords: np.ndarray, halves: tuple[dict, dict]) -> _Elements:
-    """One :class:`_Elements` from the two halves of :func:`_mesh_half`: the nodes made before
-    the fork (``tags``, ``coords``, n x 3: the same in both halves) first, then each surface's
-    and each volume's own nodes, in tag order. An entity meshed by both halves (a face on the
-    plane) must have the same elements in both."""
-    top = max(
-        [int(tags.max(initial=0))]
-        + [int(np.max(e[2], initial=0)) for h in halves for d in (2, 3) for e in h[d].values()]
-    )
-    index = [np.full(top + 1, -1, np.int64) for _ in halves]
-    for lut in index:
-        lut[tags.astype(np.int64)] = np.arange(len(tags))
-    blocks, n = [coords], len(tags)
-    for dim in (2, 3):
-        for t in sorted(set(halves[0][dim]) | set(halves[1][dim])):
-            for h, half in enumerate(halves):
-                own, xyz, _ = half[dim].get(t, ((), None, None))
-                if len(own):
-                    index[h][np.asarray(own, np.int64)] = np.arange(n, n + len(own))
-                    blocks.append(xyz)
-                    n += len(own)
-    out = _Elements(np.vstack(blocks).T.copy(), {}, {})
-    for dim, store, k in ((3, out.tets, 4), (2, out.triangles, 3)):
-        for h, half in enumerate(halves):
-            for t, (_, _, nodes) in half[dim].items():
-                elements = index[h][np.asarray(nodes, np.int64)].reshape(-1, k).T
-                if elements.size and elements.min() < 0:  # a node of neither half's lists
-                    raise _SplitMismatch(f"entity ({dim}, {t}) has a node made elsewhere")
-                if t not in store:
-                    store[t] = elements
-                elif not np.array_equal(store[t], elements):
-                    raise _SplitMismatch(f"the two halves meshed surface {t} differently")
-    return out
+def _merge_halves(lower: dict, upper: dict) -> tuple:
+    """The whole cube from its two halves (:func:`_mesh_slab`): the lower half's nodes, then
+    the upper half's own (not those it copied from the lower half, which are the lower
+    half's); the upper half's entity tags shifted past the lower half's. Returns the
+    :class:`_Elements`, volumes, solid volumes, solid-gas surfaces and caps' surfaces."""
+    here, there = upper["copied"]
+    top = int(max(lower["tags"].max(initial=0), upper["tags"].max(initial=0), there.max(initial=0)))
+    at_lower = np.full(top + 1, -1, np.int64)
+    at_lower[lower["tags"]] = np.arange(lower["tags"].size)
+    lower_tag = np.full(top + 1, -1, np.int64)  # of each copied node, by its tag in the upper
+    lower_tag[here] = there
+    copy_of = lower_tag[upper["tags"]]
+    own = copy_of < 0
+    n = lower["tags"].size
+    # the upper half's points as indices into its own points array -> into the whole
+    to_whole = np.where(own, n + np.cumsum(own) - 1, at_lower[np.maximum(copy_of, 0)])
+    if not own.all() and at_lower[copy_of[~own]].min() < 0:
+        raise _SplitMismatch("the upper half has a copied node that the lower half has not")
+    if not np.array_equal(upper["points"][:, ~own], lower["points"][:, to_whole[~own]]):
+        raise _SplitMismatch("the copied nodes moved")
+    points = np.hstack([lower["points"], upper["points"][:, own]])
+    shift = 1 + max([*lower["tets"], *lower["triangles"]], default=0)
+    tets = dict(lower["tets"])
+    tets.update({t + shift: to_whole[e] for t, e in upper["tets"].items()})
+    triangles = dict(lower["triangles"])
+    triangles.update({t + shift: to_whole[e] for t, e in upper["triangles"].items()})
+    vols = list(lower["vols"]) + [t + shift for t in upper["vols"]]
+    solid_tags = set(lower["solid_tags"]) | {t + shift for t in upper["solid_tags"]}
+    interfaces = list(lower["interfaces"]) + [t + shift for t in upper["interfaces"]]
+    cap_surfaces = [
+        [a + [t + shift for t in b] for a, b in zip(sides_lower, sides_upper, strict=True)]
+        for sides_lower, sides_upper in zip(
+            lower["cap_surfaces"], upper["cap_surfaces"], strict=True
+        )
+    ]
+    return _Elements(points, tets, triangles), vols, solid_tags, interfaces, cap_surfaces
 
 
 #: What a failed mesh is generated again with, one after the other. gmsh's HXT now and then
@@ -1138,18 +1336,12 @@ class _GmshFailed(Exception):
     """gmsh gave up on one setting (the model is built again for the next)."""
 
 
-def _extract(elements: _Elements, vols: list[int], solid_tags: set[int]):
-    """Nodes, tetrahedra, solid flags and solid-gas interface triangles of the meshed model."""
-    import gmsh
-
+def _extract(elements: _Elements, vols: list[int], solid_tags: set[int], interfaces: list[int]):
+    """Nodes, tetrahedra, solid flags and solid-gas interface triangles (of the surfaces
+    ``interfaces``) of the meshed model."""
     tets = [elements.tets[t] for t in vols]
     solid = [np.full(c.shape[1], t in solid_tags) for t, c in zip(vols, tets, strict=True)]
-    tris = []
-    present = set(vols)  # adjacencies may still name removed volumes (subgrid holes)
-    for _, s in gmsh.model.getEntities(2):
-        up = [u for u in gmsh.model.getAdjacencies(2, s)[0] if u in present]
-        if len(up) == 2 and {u in solid_tags for u in up} == {True, False}:
-            tris.append(elements.triangles[s])
+    tris = [elements.triangles[s] for s in interfaces]
     interface = np.hstack(tris) if tris else np.zeros((3, 0), np.int64)
     return elements.points, np.hstack(tets), np.concatenate(solid), interface
 
@@ -1198,7 +1390,8 @@ def _build_layered_mesh(edge_D, solid_height_D, size_D, diameter_m) -> CubeMesh:
             if com[2] < solid_height_D:
                 solid_tags.add(t)
         _generate(MeshResolution(far_size_D=size_D, min_size_D=size_D / 4))
-        pts, tets, solid, interface = _extract(_elements_from_gmsh(), vols, solid_tags)
+        interfaces = _interface_surfaces(vols, solid_tags)
+        pts, tets, solid, interface = _extract(_elements_from_gmsh(), vols, solid_tags, interfaces)
     finally:
         gmsh.model.remove()
     return _finish(pts, tets, solid, interface, edge_D, diameter_m, {})
