@@ -132,8 +132,9 @@ def _sc_block():
 def test_split_cube_in_one_or_two_processes_gives_the_same_conforming_mesh(monkeypatch):
     """A cube of 2 D or more is split at a plane and its halves meshed in two processes: on
     two at once or one after the other, the same mesh, node for node; every inner triangle is
-    shared by exactly two tetrahedra (the halves meet without a seam), the volumes fill the
-    cube less the contacts' cylinders, as the whole mesh's do."""
+    shared by exactly two tetrahedra and none on the plane lies on one only (the halves meet
+    without a seam), the volumes fill the cube less the contacts' cylinders, as the whole
+    mesh's do."""
     from particlebed.conduction import mesh as M
 
     monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1.5)
@@ -151,11 +152,18 @@ def test_split_cube_in_one_or_two_processes_gives_the_same_conforming_mesh(monke
     whole = M.build_mesh(geom, res)
     assert len(calls) == 2
 
-    def faces(m):
+    def faces(m, unique=False):
         t = m.tets
         f = np.sort(np.hstack([t[[0, 1, 2]], t[[0, 1, 3]], t[[0, 2, 3]], t[[1, 2, 3]]]).T, 1)
-        _, counts = np.unique(f, axis=0, return_counts=True)
-        return counts
+        f, counts = np.unique(f, axis=0, return_counts=True)
+        return (f, counts) if unique else counts
+
+    caps = M._contact_caps(geom, res)
+    monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1.5)
+    z = M._split_height(geom, caps, M._size_field(geom, res, caps))
+    f, counts = faces(one, unique=True)
+    on_plane = np.all(np.abs(one.points[2, f] - z) < 1e-9, axis=1)
+    assert on_plane.sum() > 100 and np.all(counts[on_plane] == 2)
 
     def volume(m):
         p, t = m.points, m.tets
@@ -183,8 +191,8 @@ def test_split_cube_in_one_or_two_processes_gives_the_same_conforming_mesh(monke
 
 
 def test_split_cube_with_halves_that_do_not_fit_is_meshed_whole(monkeypatch, capsys):
-    """If the two halves' meshes of a face on the plane differ, the cube is meshed whole
-    (said on stderr): the mesh is the one meshed whole from the start."""
+    """If the two halves do not fit (the merge finds a copied node moved, say), the cube is
+    meshed whole (said on stderr): the mesh is the one meshed whole from the start."""
     from particlebed.conduction import mesh as M
 
     monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1.5)
@@ -192,7 +200,7 @@ def test_split_cube_with_halves_that_do_not_fit_is_meshed_whole(monkeypatch, cap
     res = M.RESOLUTIONS["quick"].scaled(2.0)
 
     def mismatch(*_):
-        raise M._SplitMismatch("the two halves meshed surface 1 differently")
+        raise M._SplitMismatch("the copied nodes moved")
 
     monkeypatch.setattr(M, "_merge_halves", mismatch)
     fallback = M.build_mesh(geom, res)
@@ -200,6 +208,59 @@ def test_split_cube_with_halves_that_do_not_fit_is_meshed_whole(monkeypatch, cap
     monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1e9)
     whole = M.build_mesh(geom, res)
     assert np.array_equal(fallback.tets, whole.tets)
+
+
+def test_split_cube_whose_plane_does_not_match_is_meshed_whole(monkeypatch, capsys):
+    """The upper half finds each of its entities on the plane among those the lower half
+    handed over; one missing (here a face left out of the hand-over) is a mismatch, found in
+    the forked copy, and the cube is meshed whole (said on stderr)."""
+    from particlebed.conduction import mesh as M
+
+    monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1.5)
+    geom = _sc_block()
+    res = M.RESOLUTIONS["quick"].scaled(2.0)
+    plane_mesh = M._plane_mesh
+
+    def short(faces):
+        out = plane_mesh(faces)
+        out[2] = out[2][1:]
+        return out
+
+    monkeypatch.setattr(M, "_plane_mesh", short)
+    fallback = M.build_mesh(geom, res)
+    err = capsys.readouterr().err
+    assert "faces" in err and "meshing it whole" in err
+    monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1e9)
+    assert np.array_equal(fallback.tets, M.build_mesh(geom, res).tets)
+
+
+def test_split_cube_with_a_plane_face_meshed_by_both_halves_is_meshed_whole(monkeypatch, capsys):
+    """A face on the plane that neither half recognises (so each meshes it itself: a seam)
+    is found by the merge, which sees nodes of the upper half on the plane that are no
+    copies; the cube is meshed whole (said on stderr)."""
+    from particlebed.conduction import mesh as M
+
+    monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1.5)
+    geom = _sc_block()
+    res = M.RESOLUTIONS["quick"].scaled(2.0)
+    plane_faces = M._plane_faces
+
+    def one_less(z):
+        faces = plane_faces(z)
+        return sorted(faces, key=_face_area)[:-1]  # the largest (the gas) left out
+
+    monkeypatch.setattr(M, "_plane_faces", one_less)
+    fallback = M.build_mesh(geom, res)
+    err = capsys.readouterr().err
+    assert "nodes on the plane" in err and "meshing it whole" in err
+    monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1e9)
+    assert np.array_equal(fallback.tets, M.build_mesh(geom, res).tets)
+
+
+def _face_area(tag: int) -> float:
+    import gmsh
+
+    return gmsh.model.occ.getMass(2, tag)
 
 
 def test_split_plane_keeps_clear_of_the_spheres_and_caps(monkeypatch):

@@ -1022,7 +1022,7 @@ def _generate_split(
         raise
     except Exception as exc:  # gmsh raises plain Exception; the copy's errors: RuntimeError
         raise _GmshFailed(str(exc)) from None
-    return (*_merge_halves(lower, upper), lower["booleans_done"])
+    return (*_merge_halves(lower, upper, split_z), lower["booleans_done"])
 
 
 def _mesh_slab(g, caps, res, sizes, z_range, send=None, receive=None) -> dict:
@@ -1078,14 +1078,19 @@ def _mesh_slab(g, caps, res, sizes, z_range, send=None, receive=None) -> dict:
         gmsh.model.remove()
 
 
-def _plane_faces(z: float, tol: float = 1e-6) -> list[int]:
-    """The surfaces of gmsh's current model that lie in the plane at height ``z`` (D)."""
+def _plane_faces(z: float) -> list[int]:
+    """The surfaces of gmsh's current model that lie in the plane at height ``z`` (D): planes
+    whose centre of mass lies at ``z`` and which reach less than 1e-3 D above or below it
+    (OpenCASCADE's bounding box of such a face spanned 1.2e-6 D in z on a 4 D cube; a cap
+    that the plane crosses reaches at least ``SPLIT_MIN_CLEARANCE_D`` both ways)."""
     import gmsh
 
     out = []
     for _, t in gmsh.model.getEntities(2):
+        if gmsh.model.getType(2, t) != "Plane":
+            continue
         _, _, z_lo, _, _, z_hi = gmsh.model.getBoundingBox(2, t)
-        if z_hi - z_lo < tol and abs(0.5 * (z_lo + z_hi) - z) < tol:
+        if z_hi - z_lo < 1e-3 and abs(gmsh.model.occ.getCenterOfMass(2, t)[2] - z) < 1e-7:
             out.append(t)
     return out
 
@@ -1281,11 +1286,13 @@ class _SplitMismatch(Exception):
     did not keep the copied mesh of the plane."""
 
 
-def _merge_halves(lower: dict, upper: dict) -> tuple:
-    """The whole cube from its two halves (:func:`_mesh_slab`): the lower half's nodes, then
-    the upper half's own (not those it copied from the lower half, which are the lower
-    half's); the upper half's entity tags shifted past the lower half's. Returns the
-    :class:`_Elements`, volumes, solid volumes, solid-gas surfaces and caps' surfaces."""
+def _merge_halves(lower: dict, upper: dict, split_z: float) -> tuple:
+    """The whole cube from its two halves (:func:`_mesh_slab`) split at ``split_z``: the lower
+    half's nodes, then the upper half's own (not those it copied from the lower half, which
+    are the lower half's); the upper half's entity tags shifted past the lower half's. Every
+    node of the upper half on the plane must be a copy (else a face there was meshed by both
+    halves, and they would not be joined). Returns the :class:`_Elements`, volumes, solid
+    volumes, solid-gas surfaces and caps' surfaces."""
     here, there = upper["copied"]
     top = int(max(lower["tags"].max(initial=0), upper["tags"].max(initial=0), there.max(initial=0)))
     at_lower = np.full(top + 1, -1, np.int64)
@@ -1301,6 +1308,9 @@ def _merge_halves(lower: dict, upper: dict) -> tuple:
         raise _SplitMismatch("the upper half has a copied node that the lower half has not")
     if not np.array_equal(upper["points"][:, ~own], lower["points"][:, to_whole[~own]]):
         raise _SplitMismatch("the copied nodes moved")
+    on_plane = np.abs(upper["points"][2, own] - split_z) < 1e-9 * max(split_z, 1.0)
+    if on_plane.any():
+        raise _SplitMismatch(f"the upper half made {int(on_plane.sum())} nodes on the plane")
     points = np.hstack([lower["points"], upper["points"][:, own]])
     shift = 1 + max([*lower["tets"], *lower["triangles"]], default=0)
     tets = dict(lower["tets"])
