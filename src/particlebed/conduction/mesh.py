@@ -1290,9 +1290,9 @@ def _merge_halves(lower: dict, upper: dict, split_z: float) -> tuple:
     """The whole cube from its two halves (:func:`_mesh_slab`) split at ``split_z``: the lower
     half's nodes, then the upper half's own (not those it copied from the lower half, which
     are the lower half's); the upper half's entity tags shifted past the lower half's. Every
-    node of the upper half on the plane must be a copy (else a face there was meshed by both
-    halves, and they would not be joined). Returns the :class:`_Elements`, volumes, solid
-    volumes, solid-gas surfaces and caps' surfaces."""
+    node of the upper half's tetrahedra on the plane must be a copy (else a face there was
+    meshed by both halves, and they would not be joined). Returns the :class:`_Elements`,
+    volumes, solid volumes, solid-gas surfaces and caps' surfaces."""
     here, there = upper["copied"]
     top = int(max(lower["tags"].max(initial=0), upper["tags"].max(initial=0), there.max(initial=0)))
     at_lower = np.full(top + 1, -1, np.int64)
@@ -1308,7 +1308,11 @@ def _merge_halves(lower: dict, upper: dict, split_z: float) -> tuple:
         raise _SplitMismatch("the upper half has a copied node that the lower half has not")
     if not np.array_equal(upper["points"][:, ~own], lower["points"][:, to_whole[~own]]):
         raise _SplitMismatch("the copied nodes moved")
-    on_plane = np.abs(upper["points"][2, own] - split_z) < 1e-9 * max(split_z, 1.0)
+    # (nodes of no element do not count: the curves left by removed faces are meshed too)
+    in_element = np.zeros(own.size, bool)
+    for e in upper["tets"].values():
+        in_element[e.ravel()] = True
+    on_plane = own & in_element & (np.abs(upper["points"][2] - split_z) < 1e-9 * max(split_z, 1))
     if on_plane.any():
         raise _SplitMismatch(f"the upper half made {int(on_plane.sum())} nodes on the plane")
     points = np.hstack([lower["points"], upper["points"][:, own]])
