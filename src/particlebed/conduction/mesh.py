@@ -342,8 +342,8 @@ def _mesh_whole(
 
 
 #: A subgrid cube of at least this edge (D) is split at a horizontal plane near its middle
-#: into two halves, meshed in two processes (:func:`_generate_split`); the plane keeps clear
-#: of the features that would make thin or flat cells (:func:`_split_height`).
+#: into two halves, built and meshed in two processes (:func:`_generate_split`); the plane
+#: keeps clear of the features that would make thin or flat cells (:func:`_split_height`).
 SPLIT_MIN_EDGE_D = 2.0
 #: where the plane may lie, as fractions of the edge
 SPLIT_WINDOW = (0.4, 0.6)
