@@ -190,35 +190,40 @@ def test_split_cube_in_one_or_two_processes_gives_the_same_conforming_mesh(monke
     assert k[0].k_s_W_mK == pytest.approx(k[1].k_s_W_mK, rel=1e-3)
 
 
-def test_split_cube_with_halves_that_do_not_fit_is_meshed_whole(monkeypatch, capsys):
-    """If the two halves do not fit (the merge finds a copied node moved, say), the cube is
-    meshed whole (said on stderr): the mesh is the one meshed whole from the start."""
+def _meshed_whole_instead(monkeypatch, capsys, *said: str) -> None:
+    """The SC block, split (SPLIT_MIN_EDGE_D 1.5) with what the test patched, is meshed whole
+    instead, said on stderr (with ``said``): the mesh is the one meshed whole from the start."""
     from particlebed.conduction import mesh as M
 
-    monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1.5)
     geom = _sc_block()
     res = M.RESOLUTIONS["quick"].scaled(2.0)
+    monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1.5)
+    fallback = M.build_mesh(geom, res)
+    err = capsys.readouterr().err
+    for text in ("meshing it whole", *said):
+        assert text in err
+    monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1e9)
+    assert np.array_equal(fallback.tets, M.build_mesh(geom, res).tets)
+
+
+def test_split_cube_with_halves_that_do_not_fit_is_meshed_whole(monkeypatch, capsys):
+    """If the two halves do not fit (the merge finds a copied node moved, say), the cube is
+    meshed whole."""
+    from particlebed.conduction import mesh as M
 
     def mismatch(*_):
         raise M._SplitMismatch("the copied nodes moved")
 
     monkeypatch.setattr(M, "_merge_halves", mismatch)
-    fallback = M.build_mesh(geom, res)
-    assert "meshing it whole" in capsys.readouterr().err
-    monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1e9)
-    whole = M.build_mesh(geom, res)
-    assert np.array_equal(fallback.tets, whole.tets)
+    _meshed_whole_instead(monkeypatch, capsys)
 
 
 def test_split_cube_whose_plane_does_not_match_is_meshed_whole(monkeypatch, capsys):
     """The upper half finds each of its entities on the plane among those the lower half
     handed over; one missing (here a face left out of the hand-over) is a mismatch, found in
-    the forked copy, and the cube is meshed whole (said on stderr)."""
+    the forked copy, and the cube is meshed whole."""
     from particlebed.conduction import mesh as M
 
-    monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1.5)
-    geom = _sc_block()
-    res = M.RESOLUTIONS["quick"].scaled(2.0)
     plane_mesh = M._plane_mesh
 
     def short(faces):
@@ -227,40 +232,24 @@ def test_split_cube_whose_plane_does_not_match_is_meshed_whole(monkeypatch, caps
         return out
 
     monkeypatch.setattr(M, "_plane_mesh", short)
-    fallback = M.build_mesh(geom, res)
-    err = capsys.readouterr().err
-    assert "faces" in err and "meshing it whole" in err
-    monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1e9)
-    assert np.array_equal(fallback.tets, M.build_mesh(geom, res).tets)
+    _meshed_whole_instead(monkeypatch, capsys, "faces")
 
 
 def test_split_cube_with_a_plane_face_meshed_by_both_halves_is_meshed_whole(monkeypatch, capsys):
     """A face on the plane that neither half recognises (so each meshes it itself: a seam)
     is found by the merge, which sees nodes of the upper half on the plane that are no
-    copies; the cube is meshed whole (said on stderr)."""
-    from particlebed.conduction import mesh as M
-
-    monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1.5)
-    geom = _sc_block()
-    res = M.RESOLUTIONS["quick"].scaled(2.0)
-    plane_faces = M._plane_faces
-
-    def one_less(z):
-        faces = plane_faces(z)
-        return sorted(faces, key=_face_area)[:-1]  # the largest (the gas) left out
-
-    monkeypatch.setattr(M, "_plane_faces", one_less)
-    fallback = M.build_mesh(geom, res)
-    err = capsys.readouterr().err
-    assert "nodes on the plane" in err and "meshing it whole" in err
-    monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1e9)
-    assert np.array_equal(fallback.tets, M.build_mesh(geom, res).tets)
-
-
-def _face_area(tag: int) -> float:
+    copies; the cube is meshed whole."""
     import gmsh
 
-    return gmsh.model.occ.getMass(2, tag)
+    from particlebed.conduction import mesh as M
+
+    plane_faces = M._plane_faces
+
+    def one_less(z):  # the largest (the gas) left out
+        return sorted(plane_faces(z), key=lambda t: gmsh.model.occ.getMass(2, t))[:-1]
+
+    monkeypatch.setattr(M, "_plane_faces", one_less)
+    _meshed_whole_instead(monkeypatch, capsys, "nodes on the plane")
 
 
 def test_split_plane_keeps_clear_of_the_spheres_and_caps(monkeypatch):
@@ -299,13 +288,10 @@ def test_split_plane_keeps_clear_of_the_spheres_and_caps(monkeypatch):
 
 
 def test_split_cube_whose_booleans_fail_is_meshed_whole(monkeypatch, capsys):
-    """A boolean that only the split has (the half boxes) failing in OpenCASCADE does not end
-    the mesh: the cube is meshed whole, said on stderr."""
+    """A boolean of a half of the split cube failing in OpenCASCADE does not end the mesh:
+    the cube is meshed whole."""
     from particlebed.conduction import mesh as M
 
-    monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1.5)
-    geom = _sc_block()
-    res = M.RESOLUTIONS["quick"].scaled(2.0)
     model = M._subgrid_model
 
     def fragile(g, caps, glue=True, z_range=None):
@@ -314,7 +300,4 @@ def test_split_cube_whose_booleans_fail_is_meshed_whole(monkeypatch, capsys):
         return model(g, caps, glue, z_range)
 
     monkeypatch.setattr(M, "_subgrid_model", fragile)
-    fallback = M.build_mesh(geom, res)
-    assert "booleans failed: OpenCASCADE exception); meshing it whole" in capsys.readouterr().err
-    monkeypatch.setattr(M, "SPLIT_MIN_EDGE_D", 1e9)
-    assert np.array_equal(fallback.tets, M.build_mesh(geom, res).tets)
+    _meshed_whole_instead(monkeypatch, capsys, "booleans failed: OpenCASCADE exception)")
