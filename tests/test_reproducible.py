@@ -237,8 +237,8 @@ def test_split_cube_whose_plane_does_not_match_is_meshed_whole(monkeypatch, caps
 
 def test_split_cube_with_a_plane_face_meshed_by_both_halves_is_meshed_whole(monkeypatch, capsys):
     """A face on the plane that neither half recognises (so each meshes it itself: a seam)
-    is found by the merge, which sees nodes of the upper half on the plane that are no
-    copies; the cube is meshed whole."""
+    is found by the merge, which compares the two halves' triangles on the plane; the cube is
+    meshed whole."""
     import gmsh
 
     from particlebed.conduction import mesh as M
@@ -249,7 +249,7 @@ def test_split_cube_with_a_plane_face_meshed_by_both_halves_is_meshed_whole(monk
         return sorted(plane_faces(z), key=lambda t: gmsh.model.occ.getMass(2, t))[:-1]
 
     monkeypatch.setattr(M, "_plane_faces", one_less)
-    _meshed_whole_instead(monkeypatch, capsys, "nodes on the plane")
+    _meshed_whole_instead(monkeypatch, capsys, "other triangles on the plane")
 
 
 def test_split_plane_keeps_clear_of_the_spheres_and_caps(monkeypatch):
@@ -288,14 +288,15 @@ def test_split_plane_keeps_clear_of_the_spheres_and_caps(monkeypatch):
 
 
 def test_split_cube_whose_booleans_fail_is_meshed_whole(monkeypatch, capsys):
-    """A boolean of a half of the split cube failing in OpenCASCADE does not end the mesh:
-    the cube is meshed whole."""
+    """A boolean of the upper half of the split cube (in the forked copy) failing in
+    OpenCASCADE does not end the mesh: the cube is meshed whole, and the copy's message is
+    what stderr says (also when the copy has ended before the lower half hands over)."""
     from particlebed.conduction import mesh as M
 
     model = M._subgrid_model
 
     def fragile(g, caps, glue=True, z_range=None):
-        if z_range is not None:  # a half of the split cube
+        if z_range is not None and z_range[0] > 0.0:  # the upper half
             raise Exception("OpenCASCADE exception")  # what gmsh raises
         return model(g, caps, glue, z_range)
 

@@ -882,59 +882,79 @@ def _in_two_processes(
     to the copy with ``send(obj)`` (once; if it does not, ``None`` when it returns), which the
     copy's ``receive()`` waits for.
 
-    Both start from the same state (the fork's copy of the gmsh model and of the heap) either
-    way: with ``processes`` 2 at the same time; with 1 the copy waits for ``send`` before it
-    starts and this process waits in ``send`` until the copy has ended, so the results are the
-    same for 1 and 2. An error in the copy is raised here as RuntimeError with its message."""
+    Both start from the same state (the fork's copy of the gmsh model and of the heap) and do
+    the same in the same order either way: with ``processes`` 2 at the same time; with 1 the
+    copy waits for ``send`` before it starts and this process waits in ``send`` until the copy
+    has ended, so the results are the same for 1 and 2. An error in the copy is raised here as
+    RuntimeError with its message: in ``send`` if the copy has ended by then, else when
+    ``ours`` returns."""
     # unlinked files: nothing is left behind whichever process ends how
-    fd, path = tempfile.mkstemp(prefix="particlebed-mesh-", suffix=".pickle")
-    os.unlink(path)
-    hand, path = tempfile.mkstemp(prefix="particlebed-mesh-", suffix=".pickle")
-    os.unlink(path)
-    ready, signal_ready = os.pipe()
-    parent = os.getpid()
-    with warnings.catch_warnings():
-        # Python >= 3.12 warns about fork in a process with threads (BLAS, numba): the copy
-        # runs only gmsh on its own model copy and pickle, and ends with os._exit
-        warnings.simplefilter("ignore", DeprecationWarning)
-        pid = os.fork()
+    fds: list[int] = []
+    try:
+        for _ in range(2):
+            fd, path = tempfile.mkstemp(prefix="particlebed-mesh-", suffix=".pickle")
+            fds.append(fd)
+            os.unlink(path)
+        fds += os.pipe()
+        with warnings.catch_warnings():
+            # Python >= 3.12 warns about fork in a process with threads (BLAS, numba): the
+            # copy runs only gmsh on its own model copy and pickle, and ends with os._exit
+            warnings.simplefilter("ignore", DeprecationWarning)
+            parent = os.getpid()
+            pid = os.fork()
+    except BaseException:
+        for fd in fds:
+            os.close(fd)
+        raise
+    fd, hand, ready, signal_ready = fds
     if pid == 0:  # the copy: do its part, write it, and end without returning to the caller
         try:
             _end_with_parent(parent)
             os.close(signal_ready)
+            signalled = False
 
             def receive() -> object:
-                if not os.read(ready, 1):
+                if not signalled and not os.read(ready, 1):
                     raise RuntimeError("the other half ended before it handed over")
                 os.lseek(hand, 0, os.SEEK_SET)
                 with os.fdopen(os.dup(hand), "rb") as fh:
                     return pickle.load(fh)
 
             try:
-                if processes == 1:
-                    first = receive()
-                    payload = ("result", theirs(lambda: first))
-                else:
-                    payload = ("result", theirs(receive))
+                if processes == 1:  # wait for ``send``; unpickle where the copy asks, as with 2
+                    if not os.read(ready, 1):
+                        raise RuntimeError("the other half ended before it handed over")
+                    signalled = True
+                payload = ("result", theirs(receive))
             except BaseException as exc:  # noqa: BLE001 - sent to the parent, which raises it
                 payload = ("error", str(exc))
             with os.fdopen(fd, "wb") as fh:
                 pickle.dump(payload, fh, protocol=pickle.HIGHEST_PROTOCOL)
         finally:
             os._exit(0)
-    os.close(ready)
-    state = {"sent": False, "waited": False}
+    # this process keeps its end of ``ready`` open until the copy has ended: a write to a pipe
+    # without readers would end it with SIGPIPE (gmsh leaves that signal at its default)
+    state: dict = {"sent": False, "waited": False, "theirs": None}
+
+    def wait_for_copy() -> None:
+        os.waitpid(pid, 0)
+        state["waited"] = True
+        state["theirs"] = _copy_result(fd)
 
     def send(obj: object) -> None:
         if state["sent"]:
             raise RuntimeError("handed over twice")
+        state["sent"] = True
         with os.fdopen(os.dup(hand), "wb") as fh:
             pickle.dump(obj, fh, protocol=pickle.HIGHEST_PROTOCOL)
         os.write(signal_ready, b"1")
-        state["sent"] = True
         if processes == 1:
-            os.waitpid(pid, 0)
+            wait_for_copy()
+        elif os.waitpid(pid, os.WNOHANG)[0] == pid:  # the copy has ended already
             state["waited"] = True
+            state["theirs"] = _copy_result(fd)
+            if state["theirs"][0] == "error":  # stop here
+                raise RuntimeError(state["theirs"][1])
 
     try:
         result = ours(send)
@@ -946,22 +966,28 @@ def _in_two_processes(
                 os.kill(pid, signal.SIGKILL)
             except ProcessLookupError:
                 pass
-        os.close(fd)
-        raise
-    finally:
-        os.close(signal_ready)
-        os.close(hand)
-        if not state["waited"]:
             os.waitpid(pid, 0)
-    os.lseek(fd, 0, os.SEEK_SET)  # the copy wrote through the same open file
-    with os.fdopen(fd, "rb") as fh:
-        try:
-            kind, value = pickle.load(fh)
-        except (EOFError, pickle.UnpicklingError):
-            kind, value = ("error", "the forked copy that meshed one half ended without a result")
+        for f in (ready, signal_ready, hand, fd):
+            os.close(f)
+        raise
+    if not state["waited"]:
+        wait_for_copy()
+    for f in (ready, signal_ready, hand, fd):
+        os.close(f)
+    kind, value = state["theirs"]
     if kind == "error":
         raise RuntimeError(value)
     return result, value
+
+
+def _copy_result(fd: int) -> tuple[str, object]:
+    """("result", value) or ("error", message) that the forked copy wrote to ``fd``."""
+    os.lseek(fd, 0, os.SEEK_SET)  # the copy wrote through the same open file
+    with os.fdopen(os.dup(fd), "rb") as fh:
+        try:
+            return pickle.load(fh)
+        except (EOFError, pickle.UnpicklingError):
+            return ("error", "the forked copy that meshed one half ended without a result")
 
 
 def _end_with_parent(parent: int) -> None:
@@ -1018,11 +1044,11 @@ def _generate_split(
             lambda receive: _mesh_slab(g, caps, res, sizes, (split_z, L), receive=receive),
             processes,
         )
+        return (*_merge_halves(lower, upper, split_z), lower["booleans_done"])
     except (_SplitMismatch, _GmshFailed):
         raise
     except Exception as exc:  # gmsh raises plain Exception; the copy's errors: RuntimeError
         raise _GmshFailed(str(exc)) from None
-    return (*_merge_halves(lower, upper, split_z), lower["booleans_done"])
 
 
 def _mesh_slab(g, caps, res, sizes, z_range, send=None, receive=None) -> dict:
@@ -1080,9 +1106,9 @@ def _mesh_slab(g, caps, res, sizes, z_range, send=None, receive=None) -> dict:
 
 def _plane_faces(z: float) -> list[int]:
     """The surfaces of gmsh's current model that lie in the plane at height ``z`` (D): planes
-    whose centre of mass lies at ``z`` and which reach less than 1e-3 D above or below it
-    (OpenCASCADE's bounding box of such a face spanned 1.2e-6 D in z on a 4 D cube; a cap
-    that the plane crosses reaches at least ``SPLIT_MIN_CLEARANCE_D`` both ways)."""
+    whose centre of mass lies at ``z`` and which span less than ``SPLIT_MIN_CLEARANCE_D`` in
+    z (OpenCASCADE's bounding box of such a face spanned 1.2e-6 D in z on a 4 D cube; a cap
+    that the plane crosses reaches at least that far both ways)."""
     import gmsh
 
     out = []
@@ -1090,7 +1116,8 @@ def _plane_faces(z: float) -> list[int]:
         if gmsh.model.getType(2, t) != "Plane":
             continue
         _, _, z_lo, _, _, z_hi = gmsh.model.getBoundingBox(2, t)
-        if z_hi - z_lo < 1e-3 and abs(gmsh.model.occ.getCenterOfMass(2, t)[2] - z) < 1e-7:
+        flat = z_hi - z_lo < SPLIT_MIN_CLEARANCE_D
+        if flat and abs(gmsh.model.occ.getCenterOfMass(2, t)[2] - z) < 1e-7:
             out.append(t)
     return out
 
@@ -1119,7 +1146,7 @@ def _entity_key(dim: int, tag: int) -> np.ndarray:
 def _plane_mesh(faces: list[int]) -> dict:
     """The mesh of the ``faces`` on the plane and of their curves and points (meshed), by
     entity: its key (:func:`_entity_key`), its own nodes' tags and coordinates (n x 3), and
-    its elements' node tags (lines of a curve in its order, triangles of a face)."""
+    a face's triangles (node tags; a curve's lines follow from its nodes' order)."""
     import gmsh
 
     curves, points = _plane_entities(faces)
@@ -1128,11 +1155,11 @@ def _plane_mesh(faces: list[int]) -> dict:
         out[dim] = []
         for t in tags:
             nodes, xyz, _ = gmsh.model.mesh.getNodes(dim, t, includeBoundary=False)
-            elements = np.zeros(0, np.uint64)
-            if dim:
-                _, _, enodes = gmsh.model.mesh.getElements(dim, t)
-                elements = enodes[0] if len(enodes) else elements
-            out[dim].append((_entity_key(dim, t), nodes, np.reshape(xyz, (-1, 3)), elements))
+            triangles = np.zeros(0, np.uint64)
+            if dim == 2:
+                _, _, enodes = gmsh.model.mesh.getElements(2, t)
+                triangles = enodes[0] if len(enodes) else triangles
+            out[dim].append((_entity_key(dim, t), nodes, np.reshape(xyz, (-1, 3)), triangles))
     return out
 
 
@@ -1157,9 +1184,11 @@ def _copy_plane(
     """Put the lower half's mesh of the plane (:func:`_plane_mesh`) on the ``faces`` on the
     plane of gmsh's current model (the upper half) and on their curves and points: the curves
     and points first, then this model's other curves are meshed and ``mesh_surfaces`` meshes
-    its other surfaces, then the faces (a 2D step empties faces meshed before it, even hidden
-    ones). The plane's curves are left hidden, ``Mesh.MeshOnlyVisible`` on: so for the rest.
-    Returns the tags here of the copied nodes and their tags in the lower half."""
+    its other surfaces, then the faces get theirs. The plane's curves are left hidden,
+    ``Mesh.MeshOnlyVisible`` on, for the rest of the slab: gmsh counts a model's curves as
+    meshed only if it meshed every visible one itself, and otherwise meshes them all again at
+    each later step, emptying every surface first. Returns the tags here of the copied nodes
+    and their tags in the lower half."""
     import gmsh
 
     mesh = gmsh.model.mesh
@@ -1286,15 +1315,37 @@ class _SplitMismatch(Exception):
     did not keep the copied mesh of the plane."""
 
 
+def _triangles_on_plane(tets, z: np.ndarray, split_z: float, tol: float) -> np.ndarray:
+    """The faces (k x 3, node indices sorted, unique rows) of the tetrahedra ``tets`` (4 x m
+    blocks) whose three nodes lie on the plane ``split_z`` (``z`` the nodes' heights)."""
+    out = []
+    for t in tets:
+        on = np.abs(z[t] - split_z) < tol
+        sel = on.sum(axis=0) == 3
+        if sel.any():
+            nodes = np.where(on[:, sel], t[:, sel], -1)
+            out.append(np.sort(nodes, axis=0)[1:].T)
+    if not out:
+        return np.zeros((0, 3), np.int64)
+    return np.unique(np.vstack(out), axis=0)
+
+
 def _merge_halves(lower: dict, upper: dict, split_z: float) -> tuple:
     """The whole cube from its two halves (:func:`_mesh_slab`) split at ``split_z``: the lower
     half's nodes, then the upper half's own (not those it copied from the lower half, which
-    are the lower half's); the upper half's entity tags shifted past the lower half's. Every
-    node of the upper half's tetrahedra on the plane must be a copy (else a face there was
-    meshed by both halves, and they would not be joined). Returns the :class:`_Elements`,
-    volumes, solid volumes, solid-gas surfaces and caps' surfaces."""
+    are the lower half's); the upper half's entity tags shifted past the lower half's. The two
+    halves' tetrahedra must have the same triangles on the plane (else a face there was meshed
+    by both halves, and they would not be joined). Returns the :class:`_Elements`, volumes,
+    solid volumes, solid-gas surfaces and caps' surfaces."""
     here, there = upper["copied"]
-    top = int(max(lower["tags"].max(initial=0), upper["tags"].max(initial=0), there.max(initial=0)))
+    top = int(
+        max(
+            lower["tags"].max(initial=0),
+            upper["tags"].max(initial=0),
+            here.max(initial=0),
+            there.max(initial=0),
+        )
+    )
     at_lower = np.full(top + 1, -1, np.int64)
     at_lower[lower["tags"]] = np.arange(lower["tags"].size)
     lower_tag = np.full(top + 1, -1, np.int64)  # of each copied node, by its tag in the upper
@@ -1308,13 +1359,13 @@ def _merge_halves(lower: dict, upper: dict, split_z: float) -> tuple:
         raise _SplitMismatch("the upper half has a copied node that the lower half has not")
     if not np.array_equal(upper["points"][:, ~own], lower["points"][:, to_whole[~own]]):
         raise _SplitMismatch("the copied nodes moved")
-    # (nodes of no element do not count: the curves left by removed faces are meshed too)
-    in_element = np.zeros(own.size, bool)
-    for e in upper["tets"].values():
-        in_element[e.ravel()] = True
-    on_plane = own & in_element & (np.abs(upper["points"][2] - split_z) < 1e-9 * max(split_z, 1))
-    if on_plane.any():
-        raise _SplitMismatch(f"the upper half made {int(on_plane.sum())} nodes on the plane")
+    # the tetrahedra of both halves must have the same triangles on the plane (a face there
+    # meshed by each half would leave a seam)
+    tol = 1e-9 * max(split_z, 1.0)
+    below = _triangles_on_plane(lower["tets"].values(), lower["points"][2], split_z, tol)
+    above = _triangles_on_plane(upper["tets"].values(), upper["points"][2], split_z, tol)
+    if not np.array_equal(below, np.unique(np.sort(to_whole[above], axis=1), axis=0)):
+        raise _SplitMismatch("the halves' tetrahedra have other triangles on the plane")
     points = np.hstack([lower["points"], upper["points"][:, own]])
     shift = 1 + max([*lower["tets"], *lower["triangles"]], default=0)
     tets = dict(lower["tets"])
