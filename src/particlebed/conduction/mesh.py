@@ -933,7 +933,7 @@ def _in_two_processes(
         finally:
             os._exit(0)
     # this process keeps its end of ``ready`` open until the copy has ended: a write to a pipe
-    # without readers would end it with SIGPIPE (gmsh leaves that signal at its default)
+    # without readers would end it with SIGPIPE (gmsh.initialize sets that back to its default)
     state: dict = {"sent": False, "waited": False, "theirs": None}
 
     def wait_for_copy() -> None:
