@@ -936,10 +936,13 @@ def _in_two_processes(
     # without readers would end it with SIGPIPE (gmsh.initialize sets that back to its default)
     state: dict = {"sent": False, "waited": False, "theirs": None}
 
-    def wait_for_copy() -> None:
-        os.waitpid(pid, 0)
+    def wait_for_copy(flags: int = 0) -> bool:
+        """Reap the copy (or, with os.WNOHANG, only if it has ended) and read its result."""
+        if os.waitpid(pid, flags)[0] != pid:
+            return False
         state["waited"] = True
         state["theirs"] = _copy_result(fd)
+        return True
 
     def send(obj: object) -> None:
         if state["sent"]:
@@ -950,11 +953,8 @@ def _in_two_processes(
         os.write(signal_ready, b"1")
         if processes == 1:
             wait_for_copy()
-        elif os.waitpid(pid, os.WNOHANG)[0] == pid:  # the copy has ended already
-            state["waited"] = True
-            state["theirs"] = _copy_result(fd)
-            if state["theirs"][0] == "error":  # stop here
-                raise RuntimeError(state["theirs"][1])
+        elif wait_for_copy(os.WNOHANG) and state["theirs"][0] == "error":  # ended: stop here
+            raise RuntimeError(state["theirs"][1])
 
     try:
         result = ours(send)
@@ -1071,7 +1071,8 @@ def _mesh_slab(g, caps, res, sizes, z_range, send=None, receive=None) -> dict:
         # gmsh renumbers all nodes after each generate by default: the plane's would change
         gmsh.option.setNumber("Mesh.Renumber", 0)
         faces = _plane_faces(z_range[1] if send is not None else z_range[0])
-        others = [t for _, t in gmsh.model.getEntities(2) if t not in set(faces)]
+        on_plane = set(faces)
+        others = [t for _, t in gmsh.model.getEntities(2) if t not in on_plane]
         copied = (np.zeros(0, np.int64), np.zeros(0, np.int64))
         if send is not None:
             gmsh.model.mesh.generate(1)
@@ -1206,9 +1207,7 @@ def _copy_plane(
                 order = _copy_curve(t, xyz)
             here.append(np.asarray(mesh.getNodes(dim, t, False)[0], np.int64))
             there.append(np.asarray(nodes, np.int64)[order])
-    # this half's own curves. The plane's stay hidden from here on: gmsh counts a model's
-    # curves meshed only if every visible one was meshed by gmsh, and meshes them all again
-    # (emptying every surface) at each later step if not
+    # this half's own curves; the plane's stay hidden from here on (see above)
     gmsh.option.setNumber("Mesh.MeshOnlyVisible", 1)
     gmsh.model.setVisibility([(1, c) for c in curves], 0)
     mesh.generate(1)
