@@ -86,3 +86,59 @@ def test_regions(region, inside, surface, outside):
     sf.threshold(np.array([[0.5, 0, 0]]), 0.01, 0.5, 0.3, region=region)
     pts = np.array([[0.3, 0, 0], [0.5, 0, 0], [0.7, 0, 0]]).T
     np.testing.assert_allclose(sizes_at(sf.buffer(-1, 1), pts), [inside, surface, outside])
+
+
+def test_sizes_do_not_depend_on_the_cell_grid(monkeypatch):
+    """The grid and the reach test only skip features whose size is above far: any cell size
+    gives the same sizes to the last bit, also at points just inside and outside a reach."""
+    from particlebed.conduction import sizing
+
+    rng = np.random.default_rng(3)
+    centres = rng.uniform(0, 2, (5, 3))
+    sf = SizeField(FAR, MIN, (centres, np.full(5, 0.4)), gas_size=0.05)
+    c = rng.uniform(0, 2, (30, 3))
+    sf.threshold(c[:15], 0.01, 0.05, 0.3, region="gas")
+    axes = rng.normal(size=(15, 3))
+    axes /= np.linalg.norm(axes, axis=1)[:, None]
+    sf.film(c[15:], 0.3, 0.002, 0.003, 0.12, 0.25, axes, 0.12)
+    # points at 0.999999-1.000001 of each threshold feature's reach (0.05 + 0.09 / 0.3)
+    dirs = rng.normal(size=(15, 3))
+    dirs /= np.linalg.norm(dirs, axis=1)[:, None]
+    edge = [c[:15] + f * 0.35 * dirs for f in (0.999999, 1.0, 1.000001)]
+    pts = np.hstack([rng.uniform(-0.3, 2.3, (3, 20000))] + [e.T for e in edge])
+    sizes = []
+    for cell in (None, 0.05, 0.2, 3.0):
+        if cell is not None:
+            monkeypatch.setattr(sizing, "_cell_size", lambda reach, width, cell=cell: cell)
+        buf = sf.buffer(-0.5, 2.5)
+        assert cell is None or buf[4] == cell
+        sizes.append(sizes_at(buf, pts))
+    for s in sizes[1:]:
+        np.testing.assert_array_equal(s, sizes[0])
+    assert np.ptp(sizes[0]) > 0.05
+
+
+def test_cell_lists_hold_every_ball_that_touches_the_cell():
+    from particlebed.conduction.sizing import _bin
+
+    rng = np.random.default_rng(4)
+    centres, reach = rng.uniform(-0.2, 1.2, (40, 3)), rng.uniform(0.0, 0.4, 40)
+    lo, cell, nx = 0.0, 0.25, 4
+    start, items = _bin(centres, reach, lo, cell, nx)
+    for i in range(nx):
+        for j in range(nx):
+            for m in range(nx):
+                c = (i * nx + j) * nx + m
+                box_lo = lo + cell * np.array([i, j, m])
+                box_lo[np.array([i, j, m]) == 0] = -np.inf  # the edge cells hold what is beyond
+                box_hi = lo + cell * (np.array([i, j, m]) + 1)
+                box_hi[np.array([i, j, m]) == nx - 1] = np.inf
+                # the objects whose bounding box of the ball overlaps the cell, in order
+                want = np.nonzero(
+                    np.all(
+                        (centres + reach[:, None] >= box_lo) & (centres - reach[:, None] < box_hi),
+                        axis=1,
+                    )
+                )[0]
+                got = items[int(start[c]) : int(start[c + 1])].astype(int)
+                np.testing.assert_array_equal(got, want)

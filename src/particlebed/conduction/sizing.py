@@ -6,7 +6,9 @@ under a Min) made the element size cost about 60 us per point: on the 2 D defaul
 3D mesh in all; the surface meshes, 8 s, hardly changed). Here the same sizes are one numba
 function that gmsh calls through its size callback (``gmshModelMeshSetSizeCallback``, a C
 function pointer, so no Python runs per point), with the features in a uniform cell grid so
-that a point looks only at the features that reach it.
+that a point looks only at the features that reach its cell, and skips after one squared
+distance those that do not reach the point itself (on the 4 D cube of the 330 um paper bed
+0.58 against 1.3 us per point, the same sizes to the last bit).
 
 Every feature is a circle (a point is a circle of radius 0): at a distance d from it the size
 is either a *threshold*, ``s0`` up to ``dist_min`` and growing by ``grading`` per unit distance
@@ -24,10 +26,14 @@ import numpy as np
 from numba import carray, cfunc, njit, types
 
 #: columns of one feature row: centre (3), unit axis (3), radius, kind, s0, dist_min, grading,
-#: region (:data:`REGIONS`), and the film's h0, a^2, b, 2 R*
+#: region (:data:`REGIONS`), the film's h0, a^2, b, 2 R*, and the square of the feature's
+#: reach (filled by :meth:`SizeField.buffer`: beyond it the size is above ``far``)
 _CX, _NX, _RHO, _KIND, _S0, _DM = 0, 3, 6, 7, 8, 9
-_GRADE, _REGION, _H0, _A2, _B, _TWO_RSTAR = 10, 11, 12, 13, 14, 15
-_NCOL = 16
+_GRADE, _REGION, _H0, _A2, _B, _TWO_RSTAR, _REACH2 = 10, 11, 12, 13, 14, 15, 16
+_NCOL = 17
+#: the reach test is widened by this (relative) so that rounding never drops a feature whose
+#: size at the point is still below ``far``
+_REACH_MARGIN = 1e-9
 _HEAD = 16
 _THRESHOLD, _FILM = 0.0, 1.0
 #: where a feature acts: everywhere, in the gas, in the spheres (each with the sphere surfaces)
@@ -103,7 +109,7 @@ class SizeField:
         rows[:, _GRADE] = grading
         rows[:, _REGION] = REGIONS[region]
         if extra is not None:
-            rows[:, _H0:] = extra
+            rows[:, _H0:_REACH2] = extra
         self._rows.append(rows)
 
     def _reach(self, rows: np.ndarray) -> np.ndarray:
@@ -125,7 +131,8 @@ class SizeField:
         reach = self._reach(rows)
         rows = rows[reach >= 0.0]
         reach = reach[reach >= 0.0]
-        cell = float(max(0.25, np.median(reach) if len(reach) else 0.25, 1e-3 * (hi - lo)))
+        rows[:, _REACH2] = (reach * (1.0 + _REACH_MARGIN)) ** 2
+        cell = _cell_size(reach, hi - lo)
         nx = max(1, int(np.ceil((hi - lo) / cell)))
         c_start, c_items = _bin(rows[:, :3], reach, lo, cell, nx)
         s_start, s_items = _bin(self.centres, self.radii, lo, cell, nx)
@@ -144,22 +151,42 @@ class SizeField:
         return np.concatenate(parts)
 
 
+def _cell_size(reach: np.ndarray, width: float) -> float:
+    """Edge (D) of the grid's cells: a third of the features' median reach (a point's cell then
+    lists about twice the features that reach it; a cell as large as the reach lists four to
+    five times as many), no smaller than 1e-3 of the grid and such that the lists stay below
+    :data:`_MAX_ITEMS` entries."""
+    if not len(reach):
+        return max(0.25, 1e-3 * width)
+    cell = max(float(np.median(reach)) / 3.0, 1e-3 * width)
+    while cell < width:
+        span = np.minimum(2.0 * reach / cell + 2.0, width / cell + 1.0)  # cells per axis
+        if np.sum(span**3) <= _MAX_ITEMS:
+            break
+        cell *= 1.25
+    return cell
+
+
+#: the most entries of the feature lists (float64: 8 bytes each)
+_MAX_ITEMS = 4_000_000
+
+
 def _bin(centres: np.ndarray, reach: np.ndarray, lo: float, cell: float, nx: int):
     """CSR lists (start, items; float64) of the objects whose ball (centre, reach) touches
-    each cell of the grid."""
-    lists: list[list[int]] = [[] for _ in range(nx**3)]
-    for k, (c, r) in enumerate(zip(centres, reach, strict=True)):
-        i0 = np.clip(np.floor((c - r - lo) / cell).astype(int), 0, nx - 1)
-        i1 = np.clip(np.floor((c + r - lo) / cell).astype(int), 0, nx - 1)
-        for i in range(i0[0], i1[0] + 1):
-            for j in range(i0[1], i1[1] + 1):
-                base = (i * nx + j) * nx
-                for m in range(i0[2], i1[2] + 1):
-                    lists[base + m].append(k)
+    each cell of the grid, each list in increasing object order."""
+    centres, reach = np.asarray(centres, float).reshape(-1, 3), np.asarray(reach, float)
+    i0 = np.clip(np.floor((centres - reach[:, None] - lo) / cell).astype(np.int64), 0, nx - 1)
+    i1 = np.clip(np.floor((centres + reach[:, None] - lo) / cell).astype(np.int64), 0, nx - 1)
+    span = i1 - i0 + 1  # each object's block of cells
+    counts = np.prod(span, axis=1)
+    obj = np.repeat(np.arange(len(centres)), counts)
+    k = np.arange(len(obj)) - np.repeat(np.cumsum(counts) - counts, counts)  # in its block
+    di, rest = np.divmod(k, span[obj, 1] * span[obj, 2])
+    dj, dm = np.divmod(rest, span[obj, 2])
+    cells = ((i0[obj, 0] + di) * nx + i0[obj, 1] + dj) * nx + i0[obj, 2] + dm
     start = np.zeros(nx**3 + 1)
-    start[1:] = np.cumsum([len(x) for x in lists])
-    items = np.array([k for x in lists for k in x], float)
-    return start, items
+    start[1:] = np.cumsum(np.bincount(cells, minlength=nx**3))
+    return start, obj[np.argsort(cells, kind="stable")].astype(float)
 
 
 @njit(cache=True, error_model="numpy")
@@ -195,8 +222,11 @@ def size_at(buf: np.ndarray, x: float, y: float, z: float) -> float:
         if (region == _GAS and not gas) or (region == _SOLID and not solid):
             continue
         vx, vy, vz = x - buf[p], y - buf[p + 1], z - buf[p + 2]
+        v2 = vx * vx + vy * vy + vz * vz
+        if v2 > buf[p + _REACH2]:  # beyond its reach the feature's size is above far
+            continue
         ax = vx * buf[p + 3] + vy * buf[p + 4] + vz * buf[p + 5]
-        rho = np.sqrt(max(vx * vx + vy * vy + vz * vz - ax * ax, 0.0))
+        rho = np.sqrt(max(v2 - ax * ax, 0.0))
         d = np.sqrt((rho - buf[p + _RHO]) ** 2 + ax * ax)
         if buf[p + _KIND] == _THRESHOLD:
             s = buf[p + _S0] + buf[p + _GRADE] * max(d - buf[p + _DM], 0.0)
