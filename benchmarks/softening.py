@@ -1,7 +1,9 @@
 """Stiffness-scaling validation: bulk density and coordination number against the softening
-factor, for the cohesion rescaling rules (docs/dem.md).
+factor, for the cohesion rescaling rules, and against the time step (docs/dem.md).
 
     python benchmarks/softening.py --diameter 330e-6 --factors 300 1000 3000 --rule energy
+    python benchmarks/softening.py --diameter 23e-6 --factors 1000 --particles 1000 \
+        --box 8 8 12 --max-settle-chunks 10 --dt-fractions 0.1 0.2 --seeds 32452843 7 11
 """
 
 import argparse
@@ -20,47 +22,55 @@ def main() -> None:
     ap.add_argument("--box", type=float, nargs=3, default=[8.0, 8.0, 16.0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[1])
     ap.add_argument("--speed-tolerance", type=float, default=1e-3, help="settled below, m/s")
+    ap.add_argument("--dt-fractions", type=float, nargs="+", default=[0.1], help="of t_Rayleigh")
+    ap.add_argument("--max-settle-chunks", type=int, default=40)
     ap.add_argument("--json-out", help="also write the rows to this JSON file")
     args = ap.parse_args()
     rows = []
-    for s in args.factors:
-        for seed in args.seeds:
-            cfg = PackingConfig(
-                diameter_m=args.diameter,
-                n_particles=args.particles,
-                box_D=tuple(args.box),
+    for s, dt_fraction, seed in (
+        (s, f, seed) for s in args.factors for f in args.dt_fractions for seed in args.seeds
+    ):
+        cfg = PackingConfig(
+            diameter_m=args.diameter,
+            n_particles=args.particles,
+            box_D=tuple(args.box),
+            softening=s,
+            cohesion_rule=args.rule,
+            seed=seed,
+            speed_tolerance_m_s=args.speed_tolerance,
+            dt_fraction=dt_fraction,
+            max_settle_chunks=args.max_settle_chunks,
+        )
+        res = pour(cfg, progress=False)
+        rep = analyze_packing(res.packing)
+        rows.append(
+            dict(
                 softening=s,
-                cohesion_rule=args.rule,
+                dt_fraction=dt_fraction,
                 seed=seed,
-                speed_tolerance_m_s=args.speed_tolerance,
+                rule=args.rule,
+                bulk=rep.bulk_packing_density,
+                bed=rep.bed_packing_density,
+                cn=rep.coordination_number,
+                max_overlap_D=rep.max_overlap_D,
+                steps=res.steps,
+                wall_s=res.wall_time_s,
             )
-            res = pour(cfg, progress=False)
-            rep = analyze_packing(res.packing)
-            rows.append(
-                dict(
-                    softening=s,
-                    seed=seed,
-                    rule=args.rule,
-                    bulk=rep.bulk_packing_density,
-                    bed=rep.bed_packing_density,
-                    cn=rep.coordination_number,
-                    max_overlap_D=rep.max_overlap_D,
-                    steps=res.steps,
-                    wall_s=res.wall_time_s,
-                )
-            )
-            print(json.dumps(rows[-1]), flush=True)
-            if args.json_out:
-                with open(args.json_out, "w") as fh:
-                    json.dump(rows, fh, indent=1)
+        )
+        print(json.dumps(rows[-1]), flush=True)
+        if args.json_out:
+            with open(args.json_out, "w") as fh:
+                json.dump(rows, fh, indent=1)
     print(
-        "| softening | seed | rule | bulk density | bed density | CN | max overlap (D) | wall (s) |"
+        "| softening | dt / t_R | seed | rule | bulk density | bed density | CN | max overlap (D) "
+        "| steps | wall (s) |"
     )
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(
-            f"| {r['softening']:g} | {r['seed']} | {r['rule']} | {r['bulk']:.4f} | "
-            f"{r['bed']:.4f} | {r['cn']:.3f} | {r['max_overlap_D']:.4f} | {r['wall_s']:.0f} |"
+            f"| {r['softening']:g} | {r['dt_fraction']:g} | {r['seed']} | {r['rule']} | "
+            f"{r['bulk']:.4f} | {r['bed']:.4f} | {r['cn']:.3f} | {r['max_overlap_D']:.4f} | "
+            f"{r['steps']} | {r['wall_s']:.0f} |"
         )
 
 

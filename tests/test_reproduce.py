@@ -32,8 +32,10 @@ def test_tasks_cover_the_paper_grid():
     assert len(study.temperatures_K) == 7 and len(study.pressures_Pa) == 3
     assert study.vacuum_row and study.structures == ("dem",)
     assert dem.diameter_std_m == pytest.approx(2.7e-6) and dem.n_particles == 4500
-    quick, _ = rp.task_configs(rp.ReproduceTask(330e-6, False, True, "x"))
+    assert dem.dt_fraction == 0.1  # the reference deck's time step
+    quick, quick_dem = rp.task_configs(rp.ReproduceTask(330e-6, False, True, "x"))
     assert quick.structures == ("dem", "sc") and quick.resolution == "quick"
+    assert quick_dem.dt_fraction == 0.15 and quick_dem.n_particles == 1000
 
 
 def test_reproduce_collects_every_bed(monkeypatch, tmp_path):

@@ -78,9 +78,13 @@ def task_configs(task: ReproduceTask):
     dem_setup = {"speed_tolerance_m_s": 1e-3}
     study_setup = {}
     if task.quick:
-        # (E / 3000 made the pours 2.3x faster and kept density and CN within the seed scatter,
-        # but moved the 3 D cubes' k_sg by -12..+13 %: not taken, BENCHMARKS.md session 9)
-        dem_setup.update(n_particles=1000, box_D=(8.0, 8.0, 12.0), max_settle_chunks=10)
+        # the quick beds pour at dt = 0.15 t_R: 1.3-2x fewer steps, with bulk density and CN
+        # of each bed within the scatter of the seeds at the deck's 0.1 t_R (at 0.2 t_R the
+        # 67 um bed came out 0.006 less dense; docs/dem.md, "Time step"). The full grid keeps
+        # 0.1 t_R. (E / 3000 is as fast, but changes the contact law the full grid pours with.)
+        dem_setup.update(
+            n_particles=1000, box_D=(8.0, 8.0, 12.0), max_settle_chunks=10, dt_fraction=0.15
+        )
         study_setup = {"edge_D": 3.0, "resolution": "quick"}
     dem_setup.update(task.dem_overrides)
     dem = PackingConfig(diameter_m=d, diameter_std_m=std, **dem_setup)
