@@ -291,3 +291,24 @@ def test_free_block_is_scipys_slice_and_follows_a_new_pattern():
     want = A[free][:, free][order][:, order].toarray()
     assert np.array_equal(problem._free_block(A, free, order).toarray(), want)
     assert np.array_equal(problem._free_block(1.5 * A, free, order).toarray(), 1.5 * want)
+
+
+def test_negatively_oriented_tetrahedra_are_turned_and_no_others():
+    from particlebed.conduction.mesh import _check_orientation
+
+    mesh = build_layered_mesh(1.0, 0.5, 0.25)
+    pts, good = mesh.points, mesh.tets.copy()
+
+    def volumes(tets):
+        a, b, c, d = (pts[:, tets[k]] for k in range(4))
+        return np.einsum("ij,ij->j", np.cross(b - a, c - a, axis=0), d - a)
+
+    assert (volumes(good) > 0).all()
+    flip = np.arange(good.shape[1]) % 3 == 0
+    tets = good.copy()
+    tets[1, flip], tets[3, flip] = good[3, flip], good[1, flip]  # negative, another pair swapped
+    _check_orientation(pts, tets)
+    assert (volumes(tets) > 0).all()
+    np.testing.assert_array_equal(tets[:, ~flip], good[:, ~flip])
+    # a turned tetrahedron has its own four nodes
+    np.testing.assert_array_equal(np.sort(tets[:, flip], axis=0), np.sort(good[:, flip], axis=0))
