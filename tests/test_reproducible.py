@@ -106,6 +106,46 @@ def test_surface_meshes_in_one_or_two_processes_give_the_same_mesh():
         build_mesh(geom, res, processes=3)
 
 
+def test_the_core_the_forked_copy_frees_gets_its_work_once(monkeypatch, tmp_path):
+    """``when_a_core_frees`` runs once, in another thread, after the forked copy has done its
+    half (each surface it meshed is a line in a file), and the mesh is the same with it."""
+    import os
+    import threading
+
+    from particlebed.conduction import mesh as M
+    from particlebed.conduction.geometry import lattice_cube
+    from particlebed.physics.solid import silica
+
+    done = tmp_path / "meshed_by_the_copy"
+    surface_mesh = M._surface_mesh
+
+    def noted(surface):  # called in the copy only
+        out = surface_mesh(surface)
+        with open(done, "a") as fh:
+            fh.write(f"{os.getpid()}\n")
+        return out
+
+    monkeypatch.setattr(M, "_surface_mesh", noted)
+    calls = []
+
+    def hook():
+        on_main = threading.current_thread() is threading.main_thread()
+        calls.append((on_main, done.read_text().count("\n")))
+
+    geom = lattice_cube("bcc", 330e-6, silica(), 1)
+    res = M.RESOLUTIONS["quick"].scaled(3.0)
+    with_hook = M.build_mesh(geom, res, processes=2, when_a_core_frees=hook)
+    for _ in range(500):  # the thread calls it once the copy's end of the pipe has closed
+        if calls:
+            break
+        threading.Event().wait(0.01)
+    lines = done.read_text().splitlines()
+    assert len(lines) > 10 and len(set(lines)) == 1 and lines[0] != str(os.getpid())
+    assert calls == [(False, len(lines))] and M._when_a_core_frees is None
+    assert np.array_equal(with_hook.tets, M.build_mesh(geom, res, processes=2).tets)
+    assert len(calls) == 1
+
+
 def test_a_failure_in_the_forked_surface_half_is_a_mesh_error(monkeypatch):
     """What goes wrong in the forked copy reaches the caller as gmsh's failures do: each retry
     of MESH_RETRIES, then one MeshError with the copy's message."""

@@ -395,6 +395,7 @@ def _run_study(study, dem_config, out_dir, progress, packing_progress) -> StudyR
     from particlebed.io.mesh_cache import load_mesh, save_mesh
     from particlebed.io.packing import read_csv
     from particlebed.physics.gas import gas_interface
+    from particlebed.physics.gas import preload as gas_preload
     from particlebed.physics.solid import load_material
     from particlebed.provenance import provenance
 
@@ -469,7 +470,7 @@ def _run_study(study, dem_config, out_dir, progress, packing_progress) -> StudyR
                     "gives no progress, the longest stage of a run)"
                 )
                 t_mesh = time.perf_counter()
-                mesh = build_mesh(geom, res)
+                mesh = build_mesh(geom, res, when_a_core_frees=gas_preload)
                 save_mesh(mesh, mesh_path, m_key)
                 t_mesh = time.perf_counter() - t_mesh
                 timings[f"mesh_{structure}"] = timings.get(f"mesh_{structure}", 0.0) + t_mesh

@@ -224,13 +224,47 @@ def build_mesh(
     threads: int = MESH_THREADS,
     verbose: bool = False,
     processes: int | None = None,
+    when_a_core_frees: Callable[[], None] | None = None,
 ) -> CubeMesh:
     """Mesh ``geometry`` with gmsh; returns a :class:`CubeMesh`. ``threads`` > 1 may be faster
     on big cubes but gives a slightly different mesh each time (see :data:`MESH_THREADS`).
-    ``processes`` (1 or 2; default :data:`MESH_PROCESSES`) changes the time, not the mesh."""
+    ``processes`` (1 or 2; default :data:`MESH_PROCESSES`) changes the time, not the mesh.
+
+    ``when_a_core_frees`` is called once, in a thread of this process, when the forked copy
+    that meshes one half of the work ends (before this process has meshed its own half): work
+    for the core the copy leaves idle (the conduction study loads CoolProp there). Where no
+    copy is forked it is not called."""
     processes = MESH_PROCESSES if processes is None else processes
-    with _gmsh_interruptible():
-        return _build_mesh(geometry, resolution, threads, verbose, processes)
+    global _when_a_core_frees
+    _when_a_core_frees = when_a_core_frees
+    try:
+        with _gmsh_interruptible():
+            return _build_mesh(geometry, resolution, threads, verbose, processes)
+    finally:
+        _when_a_core_frees = None
+
+
+#: :func:`build_mesh`'s ``when_a_core_frees`` for the duration of the call
+_when_a_core_frees: Callable[[], None] | None = None
+
+
+def _call_when_ended(fd: int) -> None:
+    """In a daemon thread: wait until the write end of the pipe ``fd`` is closed (the forked
+    copy that holds it has ended), then close ``fd`` and call :func:`build_mesh`'s
+    ``when_a_core_frees``, if any (once)."""
+    global _when_a_core_frees
+    hook, _when_a_core_frees = _when_a_core_frees, None
+
+    def wait() -> None:
+        try:
+            while os.read(fd, 1):
+                pass
+        finally:
+            os.close(fd)
+        if hook is not None:
+            hook()
+
+    threading.Thread(target=wait, name="particlebed-mesh-copy-ended", daemon=True).start()
 
 
 def _build_mesh(geometry, resolution, threads, verbose, processes=1) -> CubeMesh:
@@ -897,6 +931,7 @@ def _in_two_processes(
             fds.append(fd)
             os.unlink(path)
         fds += os.pipe()
+        fds += os.pipe()  # its write end is open for as long as the copy runs
         with warnings.catch_warnings():
             # Python >= 3.12 warns about fork in a process with threads (BLAS, numba): the
             # copy runs only gmsh on its own model copy and pickle, and ends with os._exit
@@ -907,11 +942,12 @@ def _in_two_processes(
         for fd in fds:
             os.close(fd)
         raise
-    fd, hand, ready, signal_ready = fds
+    fd, hand, ready, signal_ready, copy_ended, copy_runs = fds
     if pid == 0:  # the copy: do its part, write it, and end without returning to the caller
         try:
             _end_with_parent(parent)
             os.close(signal_ready)
+            os.close(copy_ended)
             signalled = False
 
             def receive() -> object:
@@ -933,6 +969,8 @@ def _in_two_processes(
                 pickle.dump(payload, fh, protocol=pickle.HIGHEST_PROTOCOL)
         finally:
             os._exit(0)
+    os.close(copy_runs)
+    _call_when_ended(copy_ended)
     # this process keeps its end of ``ready`` open until the copy has ended: a write to a pipe
     # without readers would end it with SIGPIPE (gmsh.initialize sets that back to its default)
     state: dict = {"sent": False, "waited": False, "theirs": None}

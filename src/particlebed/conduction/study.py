@@ -114,9 +114,14 @@ def cube_conductivity(
     """
     check_gas_model(gas_model)
     t0 = time.perf_counter()
-    if mesh is None:
-        gas_library.preload()  # CoolProp loads while gmsh meshes (3.4 s of the first condition)
-    m = mesh if mesh is not None else build_mesh(geometry, resolution)
+    # CoolProp (3.4 s to import, its module set-up holding Python's lock) loads on the core
+    # that the mesher's forked copy leaves idle: started before the mesh, the import held up
+    # the Python work before the fork instead (BENCHMARKS.md, session 14)
+    m = (
+        mesh
+        if mesh is not None
+        else build_mesh(geometry, resolution, when_a_core_frees=gas_library.preload)
+    )
     problem = ConductionProblem(m, pore_size_D=gas_pore_size(geometry, m))
     t1 = time.perf_counter()
     knudsen = gas_model == "knudsen"

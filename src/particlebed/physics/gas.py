@@ -115,10 +115,11 @@ def preload() -> None:
     """Start importing CoolProp in a background thread and return at once.
 
     Importing CoolProp takes about 3.4 s (its shared library and fluid data), which the first
-    property call otherwise waits for. A caller that is about to do long work that leaves the
-    interpreter free (gmsh meshing a cube, which runs in C without Python's lock) calls this
-    first; the first property call then finds CoolProp loaded, or waits for the import to end
-    (Python's import lock). Does nothing if CoolProp is loaded or loading."""
+    property call otherwise waits for. Its module set-up holds Python's lock, so the caller
+    starts it where this process's other threads run C code that needs no Python and a core
+    is idle: the conduction study hands it to ``build_mesh`` as ``when_a_core_frees``. The
+    first property call then finds CoolProp loaded, or waits for the import to end (Python's
+    import lock). Does nothing if CoolProp is loaded or loading."""
     global _preloading
     if "CoolProp.CoolProp" in sys.modules or _preloading is not None:
         return
