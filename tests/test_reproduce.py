@@ -2,6 +2,7 @@
 
 import importlib.util
 import json
+import sys
 
 import pytest
 
@@ -67,3 +68,60 @@ def test_the_pool_gives_the_rows_of_one_process(tmp_path):
     assert len(pool.rows) == 4  # (dem, sc) x (760 Torr + the 0.01 Torr row)
     assert json.dumps(pool.rows, sort_keys=True) == json.dumps(one.rows, sort_keys=True)
     assert "pour_D330um" in pool.timings_s  # poured as a task of the pool
+
+
+def test_pool_workers_end_at_once_when_the_block_fails():
+    """Ctrl-C (or SIGTERM through the CLI, or a task's error) while the pool's tasks run ends
+    its worker processes at once instead of waiting for the tasks."""
+    import multiprocessing
+    import time
+    from concurrent.futures import ProcessPoolExecutor
+
+    spawn = multiprocessing.get_context("spawn")
+    t0 = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt):
+        with ProcessPoolExecutor(2, mp_context=spawn) as pool, rp._workers_end_with(pool):
+            futures = [pool.submit(time.sleep, 120) for _ in range(2)]
+            while not all(f.running() for f in futures) and time.perf_counter() - t0 < 60:
+                time.sleep(0.05)
+            workers = list(pool._processes.values())
+            raise KeyboardInterrupt
+    assert len(workers) == 2 and not any(p.is_alive() for p in workers)
+    assert time.perf_counter() - t0 < 60
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_sigterm_ends_reproduce_and_its_workers(tmp_path):
+    """`particlebed reproduce` killed with SIGTERM ends its pool workers and says so (exit
+    status 143); before, the workers went on pouring and meshing on their own."""
+    import signal
+    import subprocess
+    import time
+
+    script = "import sys; from particlebed.cli.main import main; sys.exit(main())"
+    args = ["reproduce", "--quick", "--workers", "2", "--out", str(tmp_path / "out")]
+    p = subprocess.Popen([sys.executable, "-c", script, *args], stderr=subprocess.PIPE, text=True)
+    children: set[int] = set()
+    t0 = time.perf_counter()
+    while len(children) < 3 and time.perf_counter() - t0 < 60:  # 2 workers + the tracker
+        time.sleep(0.2)
+        try:
+            with open(f"/proc/{p.pid}/task/{p.pid}/children") as fh:
+                children |= {int(c) for c in fh.read().split()}
+        except OSError:
+            break
+    time.sleep(2.0)  # the workers have started their pours
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 143 and "particlebed: terminated" in err
+    assert len(children) >= 2
+    time.sleep(1.0)
+    alive = []
+    for c in children:
+        try:
+            with open(f"/proc/{c}/stat") as fh:
+                if fh.read().split()[2] != "Z":
+                    alive.append(c)
+        except OSError:
+            pass
+    assert not alive

@@ -15,6 +15,7 @@ last bit.
 import os
 import sys
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -295,6 +296,25 @@ def _one_thread_worker() -> None:
     numba.set_num_threads(1)
 
 
+@contextmanager
+def _workers_end_with(pool):
+    """End ``pool``'s worker processes at once if the block ends with an exception (Ctrl-C,
+    SIGTERM through the CLI, an error of one task): the pool's own exit would wait for the
+    tasks that are running, minutes of meshing, and a killed parent would leave them running.
+    Their forked gmsh copies end with them (mesh._end_with_parent)."""
+    try:
+        yield
+    except BaseException:
+        workers = list(getattr(pool, "_processes", {}).values())  # not public before 3.14
+        pool.shutdown(wait=False, cancel_futures=True)
+        for process in workers:
+            if process.is_alive():
+                process.terminate()
+        for process in workers:
+            process.join(10)
+        raise
+
+
 def _run_tasks(tasks, workers, dask_address, progress, pour_first=False) -> tuple[list, dict]:
     """Results of ``run_task`` for every task (in the order they finish) and the timings of
     the pours run as tasks of their own (with ``workers`` > 1, in the pool beside the cubes; with
@@ -352,9 +372,12 @@ def _run_tasks(tasks, workers, dask_address, progress, pour_first=False) -> tupl
                 return True
             return len(poured) == len(dem) if pour_first else t.label in poured
 
-        with ProcessPoolExecutor(
-            int(workers), mp_context=spawn, initializer=_one_thread_worker
-        ) as pool:
+        with (
+            ProcessPoolExecutor(
+                int(workers), mp_context=spawn, initializer=_one_thread_worker
+            ) as pool,
+            _workers_end_with(pool),
+        ):
             while pours or runs or running:
                 while len(running) < workers:
                     if pours:

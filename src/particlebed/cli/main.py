@@ -2,7 +2,9 @@
 
 import argparse
 import re
+import signal
 import sys
+import threading
 
 from particlebed import __version__
 from particlebed.errors import MeshError, ParameterError, SolverError
@@ -58,13 +60,25 @@ def _attach_negative_values(argv: list[str]) -> list[str]:
     return out
 
 
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread as Ctrl-C is, so that the same clean-ups run (pool
+    workers ended, partial files removed)."""
+
+
+def _raise_terminated(signum, frame) -> None:  # noqa: ARG001 - a signal handler's signature
+    raise _Terminated()
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the CLI; user errors print one line to stderr and return 2."""
+    """Run the CLI; user errors print one line to stderr and return 2. SIGTERM ends it as
+    Ctrl-C does (exit status 143), after the clean-ups."""
     argv = _attach_negative_values(list(sys.argv[1:] if argv is None else argv))
     if argv[:2] == ["thw", "simulate"]:  # 'thw DATA.csv' and 'thw simulate' share one name
         argv = ["thw-simulate", *argv[2:]]
     args = build_parser().parse_args(argv)
     name = "thw simulate" if args.command == "thw-simulate" else args.command
+    on_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _raise_terminated) if on_main else None
     try:
         return int(args.func(args) or 0)
     except ParameterError as exc:
@@ -73,9 +87,15 @@ def main(argv: list[str] | None = None) -> int:
     except (MeshError, SolverError) as exc:  # not the user's input: exit 1, still one line
         print(f"particlebed {name}: error: {exc}", file=sys.stderr)
         return 1
+    except _Terminated:
+        print("particlebed: terminated", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
         print("particlebed: interrupted", file=sys.stderr)
         return 130
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -188,7 +188,8 @@ def _gmsh_interruptible():
     gmsh holds the calling thread in C for as long as it meshes, and Python only acts on a
     SIGINT when the call returns (up to minutes later). Inside this block SIGINT has its
     default action, so it ends the process at once, as gmsh's own ``interruptible`` option
-    would do for the whole process; outside it Ctrl-C raises KeyboardInterrupt as usual
+    would do for the whole process (SIGTERM too, which the CLI otherwise turns into an
+    exception); outside it Ctrl-C raises KeyboardInterrupt as usual
     (atomic writes clean up, the CLI says "interrupted"). Nothing is half-written while gmsh
     runs: the mesh is saved after it returns. Only the main thread can change signal
     handlers; elsewhere (pool and Dask workers) this does nothing.
@@ -197,14 +198,15 @@ def _gmsh_interruptible():
         yield
         return
     try:
-        previous = signal.signal(signal.SIGINT, signal.SIG_DFL)
+        previous = {s: signal.signal(s, signal.SIG_DFL) for s in (signal.SIGINT, signal.SIGTERM)}
     except ValueError:  # not the main interpreter
         yield
         return
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 def _init_gmsh(verbose: bool, threads: int) -> None:
