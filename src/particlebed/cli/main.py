@@ -1,6 +1,7 @@
 """Entry point of the ``particlebed`` command."""
 
 import argparse
+import os
 import re
 import signal
 import sys
@@ -87,6 +88,9 @@ def main(argv: list[str] | None = None) -> int:
     except (MeshError, SolverError) as exc:  # not the user's input: exit 1, still one line
         print(f"particlebed {name}: error: {exc}", file=sys.stderr)
         return 1
+    except BrokenPipeError:  # the reader went away (piped into head): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no error at exit
+        return 141
     except _Terminated:
         print("particlebed: terminated", file=sys.stderr)
         return 143

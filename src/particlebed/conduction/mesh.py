@@ -214,6 +214,14 @@ def _init_gmsh(verbose: bool, threads: int) -> None:
 
     if not gmsh.isInitialized():
         gmsh.initialize(interruptible=False)  # SIGINT is handled by _gmsh_interruptible
+        # gmsh.initialize sets SIGPIPE back to its default, which ends the process silently at
+        # a write to a pipe without readers (a CLI command piped into head, a pool's queue to
+        # a worker that was ended); Python ignores it and raises BrokenPipeError instead
+        if threading.current_thread() is threading.main_thread():
+            try:
+                signal.signal(signal.SIGPIPE, signal.SIG_IGN)
+            except (ValueError, AttributeError):  # not the main interpreter; Windows
+                pass
     gmsh.option.setNumber("General.Terminal", 1 if verbose else 0)
     gmsh.option.setNumber("General.NumThreads", threads)
     for dim in (1, 2, 3):  # 0 = General.NumThreads; set them all the same
@@ -974,7 +982,8 @@ def _in_two_processes(
     os.close(copy_runs)
     _call_when_ended(copy_ended)
     # this process keeps its end of ``ready`` open until the copy has ended: a write to a pipe
-    # without readers would end it with SIGPIPE (gmsh.initialize sets that back to its default)
+    # without readers would raise BrokenPipeError here (or end it with SIGPIPE, where gmsh was
+    # initialised off the main thread: gmsh.initialize sets SIGPIPE back to its default)
     state: dict = {"sent": False, "waited": False, "theirs": None}
 
     def wait_for_copy(flags: int = 0) -> bool:
