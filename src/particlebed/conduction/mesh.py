@@ -241,9 +241,9 @@ def build_mesh(
     ``processes`` (1 or 2; default :data:`MESH_PROCESSES`) changes the time, not the mesh.
 
     ``when_a_core_frees`` is called once, in a thread of this process, when the forked copy
-    that meshes one half of the work ends (before this process has meshed its own half): work
-    for the core the copy leaves idle (the conduction study loads CoolProp there). Where no
-    copy is forked it is not called."""
+    that meshes one half of the work ends (on the 330 um paper bed's 4 D cube 3-4 s before
+    this process has meshed its own half): work for the core the copy leaves idle (the
+    conduction study loads CoolProp there). Where no copy is forked it is not called."""
     processes = MESH_PROCESSES if processes is None else processes
     global _when_a_core_frees
     _when_a_core_frees = when_a_core_frees
