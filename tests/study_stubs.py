@@ -74,7 +74,7 @@ def stub_pour_and_mesh(monkeypatch, bulk_packing_density: float) -> None:
 
     monkeypatch.setattr(st, "ensure_packing", pour)
     monkeypatch.setattr(
-        mesh_module, "build_mesh", lambda geom, res: types.SimpleNamespace(n_elements=7)
+        mesh_module, "build_mesh", lambda geom, res, **_: types.SimpleNamespace(n_elements=7)
     )
     monkeypatch.setattr(mesh_cache, "save_mesh", lambda mesh, path, key: path.write_text(key))
     monkeypatch.setattr(mesh_cache, "load_mesh", lambda path, key: None)
