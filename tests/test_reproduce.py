@@ -70,6 +70,7 @@ def test_the_pool_gives_the_rows_of_one_process(tmp_path):
     assert "pour_D330um" in pool.timings_s  # poured as a task of the pool
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_pool_workers_end_at_once_when_the_block_fails():
     """Ctrl-C (or SIGTERM through the CLI, or a task's error) while the pool's tasks run ends
     its worker processes at once instead of waiting for the tasks."""
@@ -84,10 +85,21 @@ def test_pool_workers_end_at_once_when_the_block_fails():
             futures = [pool.submit(time.sleep, 120) for _ in range(2)]
             while not all(f.running() for f in futures) and time.perf_counter() - t0 < 60:
                 time.sleep(0.05)
-            workers = list(pool._processes.values())
+            pids = list(pool._processes)
             raise KeyboardInterrupt
-    assert len(workers) == 2 and not any(p.is_alive() for p in workers)
     assert time.perf_counter() - t0 < 60
+    # asked of the system: the pool's manager thread may reap a worker before the Process
+    # object does, which then says "started" for ever
+    assert len(pids) == 2 and not [p for p in pids if _running(p)]
+
+
+def _running(pid: int) -> bool:
+    """Whether process ``pid`` exists and is not a zombie."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
@@ -116,12 +128,4 @@ def test_sigterm_ends_reproduce_and_its_workers(tmp_path):
     assert p.returncode == 143 and "particlebed: terminated" in err
     assert len(children) >= 2
     time.sleep(1.0)
-    alive = []
-    for c in children:
-        try:
-            with open(f"/proc/{c}/stat") as fh:
-                if fh.read().split()[2] != "Z":
-                    alive.append(c)
-        except OSError:
-            pass
-    assert not alive
+    assert not [c for c in children if _running(c)]

@@ -311,7 +311,10 @@ def _workers_end_with(pool):
             if process.is_alive():
                 process.terminate()
         for process in workers:
-            process.join(10)
+            process.join(5)
+            if process.is_alive():  # a SIGTERM can be lost while a worker is being started
+                process.kill()
+                process.join(5)
         raise
 
 
