@@ -114,17 +114,22 @@ def test_sigterm_ends_reproduce_and_its_workers(tmp_path):
     args = ["reproduce", "--quick", "--workers", "2", "--out", str(tmp_path / "out")]
     p = subprocess.Popen([sys.executable, "-c", script, *args], stderr=subprocess.PIPE, text=True)
     children: set[int] = set()
-    t0 = time.perf_counter()
-    while len(children) < 3 and time.perf_counter() - t0 < 60:  # 2 workers + the tracker
-        time.sleep(0.2)
-        try:
-            with open(f"/proc/{p.pid}/task/{p.pid}/children") as fh:
-                children |= {int(c) for c in fh.read().split()}
-        except OSError:
-            break
-    time.sleep(2.0)  # the workers have started their pours
-    p.send_signal(signal.SIGTERM)
-    _, err = p.communicate(timeout=60)
+    try:
+        t0 = time.perf_counter()
+        while len(children) < 3 and time.perf_counter() - t0 < 60:  # 2 workers + the tracker
+            time.sleep(0.2)
+            try:
+                with open(f"/proc/{p.pid}/task/{p.pid}/children") as fh:
+                    children |= {int(c) for c in fh.read().split()}
+            except OSError:
+                break
+        time.sleep(2.0)  # the workers have started their pours
+        p.send_signal(signal.SIGTERM)
+        _, err = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
     assert p.returncode == 143 and "particlebed: terminated" in err
     assert len(children) >= 2
     time.sleep(1.0)

@@ -113,9 +113,14 @@ def test_sizes_do_not_depend_on_the_cell_grid(monkeypatch):
         buf = sf.buffer(-0.5, 2.5)
         assert cell is None or buf[4] == cell
         sizes.append(sizes_at(buf, pts))
-    for s in sizes[1:]:
-        np.testing.assert_array_equal(s, sizes[0])
-    assert np.ptp(sizes[0]) > 0.05
+    # the reference: one cell and no reach test (every feature evaluated at every point)
+    rows = buf[int(buf[2]) : int(buf[6])].reshape(-1, sizing._NCOL)
+    assert rows.shape[0] == int(buf[1])
+    rows[:, sizing._REACH2] = np.inf
+    everything = sizes_at(buf, pts)
+    for s in sizes:
+        np.testing.assert_array_equal(s, everything)
+    assert np.ptp(everything) > 0.05
 
 
 def test_cell_lists_hold_every_ball_that_touches_the_cell():

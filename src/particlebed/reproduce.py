@@ -305,7 +305,7 @@ def _workers_end_with(pool):
     try:
         yield
     except BaseException:
-        workers = list(getattr(pool, "_processes", {}).values())  # not public before 3.14
+        workers = list((getattr(pool, "_processes", None) or {}).values())  # not public
         pool.shutdown(wait=False, cancel_futures=True)
         for process in workers:
             if process.is_alive():

@@ -70,9 +70,27 @@ def _raise_terminated(signum, frame) -> None:  # noqa: ARG001 - a signal handler
     raise _Terminated()
 
 
+def _stdout_is_gone() -> bool:
+    """Whether stdout's reader has gone away; if so, stdout is pointed at /dev/null so that
+    Python's flush at exit says nothing."""
+    try:
+        sys.stdout.flush()
+        return False
+    except BrokenPipeError:
+        pass
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):  # a stdout without a file descriptor
+        pass
+    return True
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the CLI; user errors print one line to stderr and return 2. SIGTERM ends it as
-    Ctrl-C does (exit status 143), after the clean-ups."""
+    """Run the CLI; user errors print one line to stderr and return 2. Called in the main
+    thread, SIGTERM ends it as Ctrl-C does (exit status 143), after the clean-ups; while gmsh
+    meshes in this process, both end it at once (``conduction.mesh._gmsh_interruptible``)."""
     argv = _attach_negative_values(list(sys.argv[1:] if argv is None else argv))
     if argv[:2] == ["thw", "simulate"]:  # 'thw DATA.csv' and 'thw simulate' share one name
         argv = ["thw-simulate", *argv[2:]]
@@ -88,9 +106,10 @@ def main(argv: list[str] | None = None) -> int:
     except (MeshError, SolverError) as exc:  # not the user's input: exit 1, still one line
         print(f"particlebed {name}: error: {exc}", file=sys.stderr)
         return 1
-    except BrokenPipeError:  # the reader went away (piped into head): stop quietly
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no error at exit
-        return 141
+    except BrokenPipeError:
+        if not _stdout_is_gone():
+            raise
+        return 141  # the reader of stdout went away (piped into head): stop quietly
     except _Terminated:
         print("particlebed: terminated", file=sys.stderr)
         return 143

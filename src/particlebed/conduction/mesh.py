@@ -274,7 +274,11 @@ def _call_when_ended(fd: int) -> None:
         if hook is not None:
             hook()
 
-    threading.Thread(target=wait, name="particlebed-mesh-copy-ended", daemon=True).start()
+    try:
+        threading.Thread(target=wait, name="particlebed-mesh-copy-ended", daemon=True).start()
+    except BaseException:
+        os.close(fd)
+        raise
 
 
 def _build_mesh(geometry, resolution, threads, verbose, processes=1) -> CubeMesh:
@@ -979,8 +983,6 @@ def _in_two_processes(
                 pickle.dump(payload, fh, protocol=pickle.HIGHEST_PROTOCOL)
         finally:
             os._exit(0)
-    os.close(copy_runs)
-    _call_when_ended(copy_ended)
     # this process keeps its end of ``ready`` open until the copy has ended: a write to a pipe
     # without readers would raise BrokenPipeError here (or end it with SIGPIPE, where gmsh was
     # initialised off the main thread: gmsh.initialize sets SIGPIPE back to its default)
@@ -1007,6 +1009,8 @@ def _in_two_processes(
             raise RuntimeError(state["theirs"][1])
 
     try:
+        os.close(copy_runs)
+        _call_when_ended(copy_ended)
         result = ours(send)
         if not state["sent"]:
             send(None)

@@ -8,7 +8,7 @@ function that gmsh calls through its size callback (``gmshModelMeshSetSizeCallba
 function pointer, so no Python runs per point), with the features in a uniform cell grid so
 that a point looks only at the features that reach its cell, and skips after one squared
 distance those that do not reach the point itself (on the 4 D cube of the 330 um paper bed
-0.58 against 1.3 us per point, the same sizes to the last bit).
+0.42 against 0.78 us per point, the same sizes to the last bit).
 
 Every feature is a circle (a point is a circle of radius 0): at a distance d from it the size
 is either a *threshold*, ``s0`` up to ``dist_min`` and growing by ``grading`` per unit distance
@@ -31,9 +31,9 @@ from numba import carray, cfunc, njit, types
 _CX, _NX, _RHO, _KIND, _S0, _DM = 0, 3, 6, 7, 8, 9
 _GRADE, _REGION, _H0, _A2, _B, _TWO_RSTAR, _REACH2 = 10, 11, 12, 13, 14, 15, 16
 _NCOL = 17
-#: the reach test is widened by this (relative) so that rounding never drops a feature whose
-#: size at the point is still below ``far``
-_REACH_MARGIN = 1e-9
+#: the reach test is taken to a size this much (relative) above ``far`` and widened by as much,
+#: so that rounding never drops a feature whose size at the point is still below ``far``
+_REACH_MARGIN = 1e-6
 _HEAD = 16
 _THRESHOLD, _FILM = 0.0, 1.0
 #: where a feature acts: everywhere, in the gas, in the spheres (each with the sphere surfaces)
@@ -112,9 +112,10 @@ class SizeField:
             rows[:, _H0:_REACH2] = extra
         self._rows.append(rows)
 
-    def _reach(self, rows: np.ndarray) -> np.ndarray:
-        """Distance from a circle's centre beyond which the row's size is at least ``far``."""
-        far, s0 = self.far, rows[:, _S0]
+    def _reach(self, rows: np.ndarray, far: float | None = None) -> np.ndarray:
+        """Distance from a circle's centre beyond which the row's size is at least ``far``
+        (default: the field's)."""
+        far, s0 = self.far if far is None else far, rows[:, _S0]
         thr = rows[:, _DM] + (far - s0) / np.maximum(rows[:, _GRADE], 1e-300)
         w = (far / s0 - rows[:, _H0]) * rows[:, _TWO_RSTAR] + rows[:, _A2]
         film = np.sqrt(np.maximum(w, 0.0)) - rows[:, _B]
@@ -131,7 +132,10 @@ class SizeField:
         reach = self._reach(rows)
         rows = rows[reach >= 0.0]
         reach = reach[reach >= 0.0]
-        rows[:, _REACH2] = (reach * (1.0 + _REACH_MARGIN)) ** 2
+        # the reach test uses the reach to a size a little above far, so that no rounding
+        # near far can skip a size below it
+        skip = self._reach(rows, self.far * (1.0 + _REACH_MARGIN))
+        rows[:, _REACH2] = (skip * (1.0 + _REACH_MARGIN)) ** 2
         cell = _cell_size(reach, hi - lo)
         nx = max(1, int(np.ceil((hi - lo) / cell)))
         c_start, c_items = _bin(rows[:, :3], reach, lo, cell, nx)
@@ -154,20 +158,22 @@ class SizeField:
 def _cell_size(reach: np.ndarray, width: float) -> float:
     """Edge (D) of the grid's cells: a third of the features' median reach (a point's cell then
     lists about twice the features that reach it; a cell as large as the reach lists four to
-    five times as many), no smaller than 1e-3 of the grid and such that the lists stay below
-    :data:`_MAX_ITEMS` entries."""
+    five times as many), no smaller than 1e-3 of the grid and such that the lists and the
+    cells' starts stay below :data:`_MAX_ITEMS` entries."""
     if not len(reach):
         return max(0.25, 1e-3 * width)
     cell = max(float(np.median(reach)) / 3.0, 1e-3 * width)
     while cell < width:
-        span = np.minimum(2.0 * reach / cell + 2.0, width / cell + 1.0)  # cells per axis
-        if np.sum(span**3) <= _MAX_ITEMS:
+        across = width / cell + 1.0
+        span = np.minimum(2.0 * reach / cell + 2.0, across)  # cells per axis
+        # the lists' entries and the two CSR starts (features, spheres), one per cell
+        if np.sum(span**3) + 2.0 * across**3 <= _MAX_ITEMS:
             break
         cell *= 1.25
     return cell
 
 
-#: the most entries of the feature lists (float64: 8 bytes each)
+#: the most entries of the feature lists and cell starts (float64: 8 bytes each)
 _MAX_ITEMS = 4_000_000
 
 
