@@ -1014,6 +1014,8 @@ def _in_two_processes(
         result = ours(send)
         if not state["sent"]:
             send(None)
+        if not state["waited"]:
+            wait_for_copy()
     except BaseException:
         if not state["waited"]:  # this part failed: the copy is not needed
             try:
@@ -1021,13 +1023,10 @@ def _in_two_processes(
             except ProcessLookupError:
                 pass
             os.waitpid(pid, 0)
+        raise
+    finally:
         for f in (ready, signal_ready, hand, fd):
             os.close(f)
-        raise
-    if not state["waited"]:
-        wait_for_copy()
-    for f in (ready, signal_ready, hand, fd):
-        os.close(f)
     kind, value = state["theirs"]
     if kind == "error":
         raise RuntimeError(value)
