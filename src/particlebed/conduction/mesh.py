@@ -87,6 +87,15 @@ class MeshResolution:
     #: relative precision of gmsh's integration of the size field along curves
     lc_integration_precision: float = 1e-3
     algorithm_3d: int = 10  # HXT (Delaunay, 1, was faster on one cube and 3x slower on another)
+    #: gmsh's smoothing passes over each surface mesh (``Mesh.Smoothing``). 0: on the 4 D
+    #: cube of the 330 um paper bed one pass took 6-8 s of each half's 22-24 s of surfaces, and
+    #: without it the flips below keep the triangles' least quality (BENCHMARKS.md, session 15)
+    surface_smoothing: int = 0
+    #: flip the surface meshes' edges until each surface is Delaunay on itself before the 3D
+    #: mesh (:func:`_delaunay_surfaces`): no flat triangles that an unsmoothed frontal mesh
+    #: leaves (least 2 r / R 0.087 instead of 0.009 on that cube), and far fewer triangles
+    #: that HXT has to recover (57 of 750,000 instead of 670 with smoothing)
+    delaunay_surfaces: bool = True
 
     def scaled(self, factor: float) -> "MeshResolution":
         """All sizes multiplied by ``factor`` (convergence studies)."""
@@ -856,6 +865,7 @@ def _mesh_options(res: MeshResolution) -> None:
     gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
     gmsh.option.setNumber("Mesh.Algorithm", 6)
     gmsh.option.setNumber("Mesh.Algorithm3D", res.algorithm_3d)
+    gmsh.option.setNumber("Mesh.Smoothing", res.surface_smoothing)
     gmsh.option.setNumber("Mesh.MeshSizeMin", res.min_size_D)
     gmsh.option.setNumber("Mesh.MeshSizeMax", res.far_size_D)
     # gmsh integrates 1/size along each curve to place its nodes, to 1e-9 by default: with
@@ -867,15 +877,17 @@ def _mesh_options(res: MeshResolution) -> None:
 def _generate(res: MeshResolution, processes: int = 1, in_halves: bool = True) -> None:
     """Curves, surfaces and volumes of gmsh's current model; the surfaces in two fixed halves
     on ``processes`` (:func:`_mesh_surfaces`), or, without ``in_halves``, all by gmsh at once
-    (with gmsh's own threads)."""
+    (with gmsh's own threads); then made Delaunay (:func:`_delaunay_surfaces`)."""
     import gmsh
 
     _mesh_options(res)
-    if not in_halves:
-        gmsh.model.mesh.generate(3)
-        return
-    gmsh.model.mesh.generate(1)
-    _mesh_surfaces(processes)
+    if in_halves:
+        gmsh.model.mesh.generate(1)
+        _mesh_surfaces(processes)
+    else:
+        gmsh.model.mesh.generate(2)
+    if res.delaunay_surfaces:
+        _delaunay_surfaces([t for _, t in gmsh.model.getEntities(2)])
     gmsh.option.setNumber("Mesh.MeshOnlyEmpty", 1)  # the surfaces are meshed: keep them
     try:
         gmsh.model.mesh.generate(3)
@@ -1066,6 +1078,57 @@ def _mesh_only(hidden: list[int], shown: list[int]) -> None:
     gmsh.model.mesh.generate(2)
 
 
+def _delaunay_surfaces(surfaces: list[int]) -> int:
+    """Flip the edges of the meshed ``surfaces`` of gmsh's current model until each is
+    Delaunay on itself (:mod:`particlebed.conduction.surface_delaunay`); the nodes and the
+    curves' segments stay, and so do the triangles' tags. Returns the number of flips.
+
+    The changed surfaces get their triangles back in two passes, all removals first: a
+    removal of listed element tags took 50 ms per surface on the 330 um cube (4-6 s per
+    half), of all the surface's elements 0.5 ms."""
+    import gmsh
+
+    from particlebed.conduction.surface_delaunay import delaunay_flips
+
+    mesh = gmsh.model.mesh
+    tags, xyz, _ = mesh.getNodes()
+    tags = np.asarray(tags, np.int64)
+    index = np.full(int(tags.max(initial=0)) + 1, -1, np.int64)
+    index[tags] = np.arange(tags.size)
+    _, _, lines = mesh.getElements(1)
+    fixed = index[np.concatenate([np.asarray(n, np.int64) for n in lines] or [[]])]
+    own, element_tags, triangles = [], [], []
+    for s in surfaces:
+        types, etags, enodes = mesh.getElements(2, s)
+        if not len(types):
+            continue
+        if list(types) != [2]:
+            raise RuntimeError(f"surface {s}: element types {list(types)}, not triangles")
+        own.append(s)
+        element_tags.append(np.asarray(etags[0], np.int64))
+        triangles.append(index[np.asarray(enodes[0], np.int64)].reshape(-1, 3))
+    if not own:
+        return 0
+    count = [len(t) for t in triangles]
+    before = np.concatenate(triangles)
+    after, flips = delaunay_flips(
+        np.reshape(xyz, (-1, 3)), before, np.repeat(np.arange(len(own)), count), fixed
+    )
+    start = np.cumsum([0, *count])
+    changed = [
+        k
+        for k in range(len(own))
+        if not np.array_equal(after[start[k] : start[k + 1]], before[start[k] : start[k + 1]])
+    ]
+    for k in changed:
+        mesh.removeElements(2, own[k])
+    for k in changed:
+        mesh.addElementsByType(
+            own[k], 2, element_tags[k], tags[after[start[k] : start[k + 1]]].ravel()
+        )
+    return flips
+
+
 def _surface_mesh(surface: int) -> tuple:
     """(surface, inner node tags, their coordinates, parametric coordinates, triangles' node
     tags) of one meshed surface of gmsh's current model."""
@@ -1127,13 +1190,16 @@ def _mesh_slab(g, caps, res, sizes, z_range, send=None, receive=None) -> dict:
         on_plane = set(faces)
         others = [t for _, t in gmsh.model.getEntities(2) if t not in on_plane]
         copied = (np.zeros(0, np.int64), np.zeros(0, np.int64))
+        flip = _delaunay_surfaces if res.delaunay_surfaces else lambda _: 0
         if send is not None:
             gmsh.model.mesh.generate(1)
             _mesh_only(others, faces)
+            flip(faces)  # before they are handed over: both halves have the same
             send(_plane_mesh(faces))
             _mesh_only(faces, others)
         else:
             copied = _copy_plane(receive(), faces, lambda: _mesh_only(faces, others))
+        flip(others)
         gmsh.model.setVisibility(gmsh.model.getEntities(2), 1)  # not the upper's plane curves
         gmsh.option.setNumber("Mesh.MeshOnlyEmpty", 1)  # the surfaces are meshed: keep them
         gmsh.model.mesh.generate(3)
