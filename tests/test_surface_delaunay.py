@@ -139,3 +139,20 @@ def test_unsmoothed_flipped_surfaces_give_the_smoothed_meshs_k():
         ConductionProblem(m).solve(1.0, 0.0, None, key="vacuum").k_W_mK for m in (default, smoothed)
     ]
     assert k[0] == pytest.approx(k[1], rel=1e-4)
+
+
+def test_a_surface_mesh_that_cannot_be_flipped_is_left_as_gmsh_made_it(monkeypatch, capsys):
+    """An error of the flips (a surface mesh that is not a manifold) leaves the surfaces as
+    they are, says so, and the cube is still meshed."""
+    from particlebed.conduction import surface_delaunay
+    from particlebed.conduction.geometry import lattice_cube
+    from particlebed.conduction.mesh import MeshResolution, build_mesh
+
+    def refuse(*_args, **_kwargs):
+        raise ValueError("an edge is shared by more than two triangles of one surface")
+
+    monkeypatch.setattr(surface_delaunay, "delaunay_flips", refuse)
+    geom = lattice_cube("sc", 1.0, None, 1, gap_D=0.2)
+    mesh = build_mesh(geom, MeshResolution(far_size_D=0.3, gas_size_D=None))
+    assert mesh.n_elements > 0
+    assert "not flipped to Delaunay" in capsys.readouterr().err

@@ -1111,9 +1111,13 @@ def _delaunay_surfaces(surfaces: list[int]) -> int:
         return 0
     count = [len(t) for t in triangles]
     before = np.concatenate(triangles)
-    after, flips = delaunay_flips(
-        np.reshape(xyz, (-1, 3)), before, np.repeat(np.arange(len(own)), count), fixed
-    )
+    try:
+        after, flips = delaunay_flips(
+            np.reshape(xyz, (-1, 3)), before, np.repeat(np.arange(len(own)), count), fixed
+        )
+    except ValueError as exc:  # a surface mesh that is not a manifold: leave them as they are
+        sys.stderr.write(f"mesh: the surfaces were not flipped to Delaunay ({exc})\n")
+        return 0
     start = np.cumsum([0, *count])
     changed = [
         k
