@@ -156,3 +156,14 @@ def test_a_surface_mesh_that_cannot_be_flipped_is_left_as_gmsh_made_it(monkeypat
     mesh = build_mesh(geom, MeshResolution(far_size_D=0.3, gas_size_D=None))
     assert mesh.n_elements > 0
     assert "not flipped to Delaunay" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("smoothing", [-1, 0.5, float("nan"), "1", True])
+def test_bad_surface_smoothing_is_refused_before_any_meshing(smoothing):
+    from particlebed.conduction.geometry import lattice_cube
+    from particlebed.conduction.mesh import MeshResolution, build_mesh
+    from particlebed.errors import ParameterError
+
+    geom = lattice_cube("sc", 1.0, None, 1, gap_D=0.2)
+    with pytest.raises(ParameterError, match="surface_smoothing.*whole number >= 0"):
+        build_mesh(geom, MeshResolution(surface_smoothing=smoothing))

@@ -299,6 +299,13 @@ def _build_mesh(geometry, resolution, threads, verbose, processes=1) -> CubeMesh
     for name in ("cap_film_region", "cap_size_region"):
         if getattr(res, name) not in sizing.REGIONS:
             raise ParameterError(name, getattr(res, name), " or ".join(sizing.REGIONS))
+    smoothing = res.surface_smoothing
+    if (
+        isinstance(smoothing, bool)
+        or not isinstance(smoothing, int | float)
+        or not (smoothing >= 0 and float(smoothing).is_integer())
+    ):
+        raise ParameterError("surface_smoothing", smoothing, "a whole number >= 0")
     settings = [res] + [replace(res, **change) for change in MESH_RETRIES]
     for n, setting in enumerate(settings):
         # a cube that can be split is meshed in two halves; if that fails, whole (below)
@@ -1099,14 +1106,12 @@ def _delaunay_surfaces(surfaces: list[int]) -> int:
     fixed = index[np.concatenate([np.asarray(n, np.int64) for n in lines] or [[]])]
     own, element_tags, triangles = [], [], []
     for s in surfaces:
-        types, etags, enodes = mesh.getElements(2, s)
-        if not len(types):
+        found = _triangles(s)
+        if found is None:
             continue
-        if list(types) != [2]:
-            raise RuntimeError(f"surface {s}: element types {list(types)}, not triangles")
         own.append(s)
-        element_tags.append(np.asarray(etags[0], np.int64))
-        triangles.append(index[np.asarray(enodes[0], np.int64)].reshape(-1, 3))
+        element_tags.append(np.asarray(found[0], np.int64))
+        triangles.append(index[np.asarray(found[1], np.int64)].reshape(-1, 3))
     if not own:
         return 0
     count = [len(t) for t in triangles]
@@ -1139,10 +1144,23 @@ def _surface_mesh(surface: int) -> tuple:
     import gmsh
 
     tags, coords, params = gmsh.model.mesh.getNodes(2, surface, includeBoundary=False)
-    types, _, nodes = gmsh.model.mesh.getElements(2, surface)
+    found = _triangles(surface)
+    if found is None:
+        raise RuntimeError(f"surface {surface}: element types [], not triangles")
+    return surface, tags, coords, params, found[1]
+
+
+def _triangles(surface: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """(element tags, node tags) of the triangles of one surface of gmsh's current model, or
+    None where it has no elements; RuntimeError for elements other than triangles."""
+    import gmsh
+
+    types, etags, nodes = gmsh.model.mesh.getElements(2, surface)
+    if not len(types):
+        return None
     if list(types) != [2]:
         raise RuntimeError(f"surface {surface}: element types {list(types)}, not triangles")
-    return surface, tags, coords, params, nodes[0]
+    return etags[0], nodes[0]
 
 
 def _generate_split(

@@ -60,9 +60,9 @@ def delaunay_flips(
     if tri.min() < 0 or tri.max() >= points.shape[0]:
         raise ValueError("a triangle refers to a point that does not exist")
     # dense surface numbers, so that the edge keys stay small
-    _, dense = np.unique(surface, return_inverse=True)
-    twin = _twins(tri, dense.astype(np.int64), points.shape[0])
-    flips = _flip(points, tri, dense.astype(np.int64), twin, fixed, max_flips_per_triangle)
+    dense = np.unique(surface, return_inverse=True)[1].astype(np.int64)
+    twin = _twins(tri, dense, points.shape[0])
+    flips = _flip(points, tri, dense, twin, fixed, max_flips_per_triangle)
     return tri, int(flips)
 
 
