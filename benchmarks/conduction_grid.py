@@ -22,10 +22,11 @@ import time
 import numpy as np
 
 from particlebed.conduction.geometry import cube_from_packing, lattice_cube
+from particlebed.conduction.linear_solvers import AmgConjugateGradients
 from particlebed.conduction.mesh import RESOLUTIONS, build_mesh
+from particlebed.conduction.mesh_store import load_mesh, save_mesh
 from particlebed.conduction.solver import ConductionProblem
 from particlebed.conduction.study import cube_conductivity
-from particlebed.io.mesh_cache import load_mesh, save_mesh
 from particlebed.physics.solid import silica
 from particlebed.reproduce import PAPER_P_TORR, PAPER_T_C, TORR
 
@@ -71,10 +72,10 @@ def main() -> None:
         [int(b) for b in args.blas_threads.split(",")],
     )
     for prec, rtol, snaps, reuse, blas in combos:
-        ConductionProblem.preconditioner = prec
         ConductionProblem.max_snapshots = snaps
-        ConductionProblem.reuse_within = reuse
-        ConductionProblem.blas_threads = blas or None
+        ConductionProblem.default_solver = AmgConjugateGradients(
+            preconditioner=prec, reuse_within=reuse, blas_threads=blas or None
+        )
         t0 = time.perf_counter()
         res, _ = cube_conductivity(geom, mat, "N2", temps, press, mesh=mesh, rtol=rtol)
         wall = time.perf_counter() - t0

@@ -58,7 +58,7 @@ def stub_pour_and_mesh(monkeypatch, bulk_packing_density: float) -> None:
     """run_study without a pour or a mesh: the pour writes :func:`grid_bed` (with this bulk
     density in its summary), every 'mesh' has 7 elements and is stored as a marker file."""
     import particlebed.conduction.mesh as mesh_module
-    import particlebed.io.mesh_cache as mesh_cache
+    import particlebed.conduction.mesh_store as mesh_cache
     import particlebed.study as st
     from particlebed.io.atomic import write_json
     from particlebed.io.packing import write_csv

@@ -14,8 +14,8 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 ROOT = "particlebed"
 #: Modules that run studies: they pour, analyse, solve and write, calling the parts below.
 STUDY_LEVEL = ("packing", "study", "reproduce", "report", "calibrate")
-#: What every part may use: the error type and the unit parsers.
-BASE = ("errors", "units")
+#: What every part may use: the error type, the unit parsers and the options schema.
+BASE = ("errors", "units", "schema")
 
 
 def _within(module: str, package: str) -> bool:
@@ -79,6 +79,18 @@ def _deny(*denied: str):
 
 #: (rule, modules it applies to, test of an import's candidates: True = forbidden)
 RULES = [
+    (
+        "the schema imports only errors and units",
+        lambda m: m == f"{ROOT}.schema",
+        _allow_only(*_ours("errors", "units")),
+    ),
+    (
+        "the physics facades (properties, analytic) import only errors, units, schema, physics "
+        "and each other: never the config layer",
+        lambda m: m in _ours("properties", "analytic"),
+        _allow_only(*_ours(*BASE, "physics", "properties")),
+    ),
+    ("io never imports conduction", lambda m: part_of(m) == "io", _deny(*_ours("conduction"))),
     (
         "physics imports only errors, units and physics",
         lambda m: part_of(m) == "physics",
@@ -176,6 +188,10 @@ def test_the_package_keeps_its_import_rules():
         ),
         ("particlebed.network.solver", "from particlebed.visuals.network import plot"),
         ("particlebed.numerics.linalg", "from particlebed.conduction.multigrid import VCycle"),
+        ("particlebed.io.atomic", "from particlebed.conduction.mesh import CubeMesh"),
+        ("particlebed.properties", "from particlebed.config import Conditions"),
+        ("particlebed.analytic", "from particlebed.config import BedGeometry"),
+        ("particlebed.schema", "from particlebed.physics.gas import gas_interface"),
     ],
 )
 def test_a_forbidden_import_is_caught(module, source):

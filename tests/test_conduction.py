@@ -259,9 +259,9 @@ def test_a_failed_gmsh_mesh_is_tried_again_in_a_fixed_order(monkeypatch, capsys)
 def test_cg_that_does_not_converge_is_one_line_not_a_traceback(monkeypatch, capsys):
     """A solve whose CG stops short of its tolerance ends the command with one line naming the
     tolerance (exit 1, as a mesh that fails): it is not the user's input."""
-    from particlebed.conduction.solver import ConductionProblem
+    from particlebed.conduction.linear_solvers import AmgConjugateGradients
 
-    monkeypatch.setattr(ConductionProblem, "max_iterations", 2)  # too few for any cube
+    monkeypatch.setattr(AmgConjugateGradients, "max_iterations", 2)  # too few for any cube
     argv = ["conductivity", "--structure", "sc", "-D", "1e-3", "--cube", "1", "--ks", "10"]
     argv += ["--kg", "1", "--no-kapitza", "--resolution", "quick"]
     assert main(argv) == 1

@@ -25,7 +25,7 @@ def test_atomic_file_is_complete_or_absent_and_readable_by_others(tmp_path):
 
 def test_mesh_cache_round_trip_and_key(tmp_path):
     from particlebed.conduction.mesh import CubeMesh
-    from particlebed.io.mesh_cache import load_mesh, save_mesh
+    from particlebed.conduction.mesh_store import load_mesh, save_mesh
 
     m = CubeMesh(
         points=np.random.default_rng(0).random((3, 5)),

@@ -99,7 +99,7 @@ def test_vacuum_sc_subgrid_tends_to_ks_a_over_r(sc_subgrid_mesh):
 
 
 def test_subgrid_mesh_survives_the_mesh_cache(sc_subgrid_mesh, tmp_path):
-    from particlebed.io.mesh_cache import load_mesh, save_mesh
+    from particlebed.conduction.mesh_store import load_mesh, save_mesh
 
     _, m = sc_subgrid_mesh
     save_mesh(m, tmp_path / "m.npz", "k")
@@ -153,14 +153,14 @@ def test_solid_coarse_space_keeps_the_solution_and_cuts_iterations(sc_subgrid_me
     """The coarse space of one constant per solid piece (the spheres, joined only by their
     caps' couplings) changes CG's path, not the answer: the same k to 1e-9 with and without,
     in vacuum and with gas, and no more iterations."""
+    from particlebed.conduction.linear_solvers import AmgConjugateGradients
     from particlebed.conduction.solver import solid_pieces
 
     _, m = sc_subgrid_mesh
     assert np.unique(solid_pieces(m)[solid_pieces(m) >= 0]).size == 8  # the cell's 8 eighths
     out = {}
     for space in ("none", "solids"):
-        p = ConductionProblem(m)
-        p.coarse_space = space
+        p = ConductionProblem(m, solver=AmgConjugateGradients(coarse_space=space))
         out[space] = [p.solve(1.0, 0.0, None, rtol=1e-11), p.solve(1.4, 0.026, 1e-4, rtol=1e-11)]
     for a, b in zip(out["none"], out["solids"], strict=True):
         assert b.k_W_mK == pytest.approx(a.k_W_mK, rel=1e-9)
@@ -172,7 +172,7 @@ def test_balancing_preconditioner_is_symmetric_and_exact_on_the_coarse_space():
     it inverts A on the span of Z exactly (P A Z y = Z y), whatever M is."""
     import scipy.sparse as sp
 
-    from particlebed.conduction.solver import _balanced
+    from particlebed.conduction.linear_solvers import _balanced
 
     rng = np.random.default_rng(3)
     n = 60

@@ -1,9 +1,9 @@
 """Closed-form k_eff of a bed at given conditions: the numbers behind ``particlebed model``."""
 
-from particlebed.config import BedGeometry, Conditions
 from particlebed.errors import ParameterError
 from particlebed.physics import bed_models
 from particlebed.physics.bed_models import BedModelResult
+from particlebed.physics.conditions import BedGeometry, Conditions
 from particlebed.physics.radiation import radiative_conductivity
 from particlebed.properties import properties
 

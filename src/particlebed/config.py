@@ -1,136 +1,35 @@
 """Configuration: TOML files (stdlib ``tomllib``) loaded into frozen, validated dataclasses.
 
-Every field of a config dataclass is declared with :func:`param`, which records its SI unit,
-its allowed range and the parser that turns user text (``"760torr"``, ``"25C"``) into SI. The
+Every field of a config dataclass is declared with :func:`~particlebed.schema.param`
+(``particlebed/schema.py``, the declarative schema: unit, range and parser of each field). The
 same checks run whether a section is built from TOML, from CLI options or in Python, and they
-run before any computation. CLI options override TOML values (:func:`build_section`).
+run before any computation. CLI options override TOML values (:func:`build_section`);
+:func:`config_json_schema` exports the whole file's schema for editors.
 """
 
 import dataclasses
-import os
 import tomllib
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, TypeVar
 
-from particlebed.errors import ParameterError, check_range, did_you_mean
+from particlebed.errors import ParameterError, did_you_mean
+from particlebed.physics.conditions import BedGeometry, Conditions
+from particlebed.schema import (  # noqa: F401 - the schema, re-exported for the configs
+    _parse_text_values,
+    flag,
+    integer,
+    json_schema,
+    list_of,
+    param,
+    text,
+    validate,
+)
 from particlebed.units import (
-    parse_integer,
-    parse_length,
     parse_number,
-    parse_pressure,
-    parse_temperature,
 )
 
 T = TypeVar("T")
-
-
-def param(
-    default: Any,
-    unit: str = "",
-    low: float | None = None,
-    high: float | None = None,
-    *,
-    parse: Callable[[Any, str], Any] = parse_number,
-    low_inclusive: bool = True,
-    high_inclusive: bool = True,
-    doc: str = "",
-) -> Any:
-    """A config field with unit, range and parser recorded in its metadata."""
-    meta = dict(
-        unit=unit,
-        low=low,
-        high=high,
-        parse=parse,
-        low_inclusive=low_inclusive,
-        high_inclusive=high_inclusive,
-        doc=doc,
-    )
-    if isinstance(default, list | dict):
-        return field(default_factory=lambda: type(default)(default), metadata=meta)
-    return field(default=default, metadata=meta)
-
-
-# Parsers for :func:`param` (``parse=``), shared by every config section: each takes the user's
-# value (TOML value or CLI text) and the parameter's name for the error message.
-
-
-def text(value: Any, parameter: str) -> str:
-    """A string as given (TOML numbers, booleans, arrays and tables are refused)."""
-    if isinstance(value, str | os.PathLike):
-        return str(value)
-    raise ParameterError(parameter, value, "a string (in quotes in TOML)")
-
-
-def flag(value: Any, parameter: str) -> bool:
-    """A boolean: True/False or 1/0, true/false, yes/no, on/off (any case)."""
-    if isinstance(value, bool):
-        return value
-    s = str(value).strip().lower()
-    if s in ("1", "true", "yes", "on"):
-        return True
-    if s in ("0", "false", "no", "off"):
-        return False
-    raise ParameterError(parameter, value, "true or false")
-
-
-def integer(value: Any, parameter: str) -> int:
-    """An integer (``"4500"``, ``4.5e3``; ``4.5``, ``1e999``, ``nan`` are refused)."""
-    return parse_integer(value, parameter)
-
-
-def list_of(parse: Callable[[Any, str], Any]) -> Callable[[Any, str], tuple]:
-    """A parser of a list (TOML array or comma-separated text) whose items ``parse`` reads;
-    returns a tuple, e.g. ``list_of(parse_pressure)("20torr,760torr", "pressure")``."""
-
-    def parse_list(value: Any, parameter: str) -> tuple:
-        items = value if isinstance(value, list | tuple) else str(value).split(",")
-        if not items:
-            raise ParameterError(parameter, value, "at least one value")
-        return tuple(parse(v, parameter) for v in items)
-
-    return parse_list
-
-
-def _parse_text_values(obj: Any) -> None:
-    """Parse, in place, the fields given as text or as a list (``Conditions(temperature_K=
-    "500C")`` in Python, as on the CLI and in TOML) with the field's own parser; values of
-    the field's type are left as they are."""
-    for f in dataclasses.fields(obj):
-        m = f.metadata
-        value = getattr(obj, f.name)
-        if not m or value is None or m["parse"] is text:
-            continue
-        given_as_text = isinstance(value, str | list) or (
-            isinstance(value, tuple) and any(isinstance(v, str) for v in value)
-        )
-        if given_as_text:
-            object.__setattr__(obj, f.name, m["parse"](value, f.name))
-
-
-def validate(obj: Any) -> None:
-    """Parse the fields given as text (units accepted, :func:`_parse_text_values`), then check
-    every numeric field (or every element of a tuple field) against its range."""
-    _parse_text_values(obj)
-    for f in dataclasses.fields(obj):
-        m = f.metadata
-        if not m or (m["low"] is None and m["high"] is None):
-            continue
-        value = getattr(obj, f.name)
-        if value is None:
-            continue
-        unit = f" {m['unit']}" if m["unit"] else ""
-        for v in value if isinstance(value, tuple) else (value,):
-            check_range(
-                f.name,
-                v,
-                m["low"],
-                m["high"],
-                low_inclusive=m["low_inclusive"],
-                high_inclusive=m["high_inclusive"],
-                unit=unit,
-            )
 
 
 def build_section(
@@ -210,54 +109,6 @@ def load_toml(path: str | Path) -> dict[str, Any]:
         if not isinstance(value, dict):
             raise ParameterError(f"{path}: {name}", value, f"a table [{name}] of keys")
     return data
-
-
-@dataclass(frozen=True)
-class Conditions:
-    """Gas, solid and thermodynamic state of one evaluation."""
-
-    gas: str = param("N2", parse=text, doc="gas name: N2, He, Ar, air, CO2")
-    solid: str = param("silica", parse=text, doc="built-in material name or TOML file")
-    temperature_K: float = param(298.15, "K", 100.0, 2000.0, parse=parse_temperature)
-    pressure_Pa: float = param(
-        101325.0, "Pa", 1e-4, 1e7, parse=parse_pressure, doc="gas pressure (0.01 Torr = vacuum)"
-    )
-    molecular_diameter_m: float | None = param(
-        None,
-        "m",
-        1e-11,
-        1e-8,
-        parse=parse_length,
-        doc="use the hard-sphere mean free path with this molecular diameter instead of the "
-        "viscosity-based (Kennard) one",
-    )
-
-    def __post_init__(self) -> None:
-        validate(self)
-
-
-@dataclass(frozen=True)
-class BedGeometry:
-    """Particle size and porosity for the closed-form bed models."""
-
-    diameter_m: float = param(330e-6, "m", 1e-7, 0.1, parse=parse_length)
-    porosity: float = param(0.43, "", 0.0, 1.0, low_inclusive=False, high_inclusive=False)
-    emissivity: float | None = param(None, "", 0.0, 1.0, low_inclusive=False)
-    solid_conductivity_W_mK: float | None = param(
-        None, "W/m K", 0.0, None, low_inclusive=False, doc="the solid material's k (not the bed's)"
-    )
-    #: deprecated alias of ``solid_conductivity_W_mK`` (until 0.3); in a study's results
-    #: ``k_s_W_mK`` is the bed's solid-conduction part, a different quantity
-    k_s_W_mK: float | None = param(None, "W/m K", 0.0, None, low_inclusive=False)
-
-    def __post_init__(self) -> None:
-        validate(self)
-        if self.k_s_W_mK is not None:
-            if self.solid_conductivity_W_mK not in (None, self.k_s_W_mK):
-                raise ParameterError(
-                    "k_s_W_mK", self.k_s_W_mK, "leave it out (solid_conductivity_W_mK is given)"
-                )
-            object.__setattr__(self, "solid_conductivity_W_mK", self.k_s_W_mK)
 
 
 #: Keys of StudyConfig (``run``; its [bed], [conditions] and [conduction] are read as one) and of

@@ -2,7 +2,7 @@
 
 from dataclasses import asdict, dataclass
 
-from particlebed.config import Conditions
+from particlebed.physics.conditions import Conditions
 from particlebed.physics.gas import gas_interface
 from particlebed.physics.solid import SolidMaterial, load_material
 

@@ -427,8 +427,8 @@ def _run_study(study, dem_config, out_dir, progress, packing_progress) -> StudyR
 
     from particlebed.conduction.geometry import cube_centres, cube_from_packing, lattice_cube
     from particlebed.conduction.mesh import RESOLUTIONS, build_mesh
+    from particlebed.conduction.mesh_store import load_mesh, save_mesh
     from particlebed.conduction.study import cube_conductivity
-    from particlebed.io.mesh_cache import load_mesh, save_mesh
     from particlebed.io.packing import read_csv
     from particlebed.physics.gas import gas_interface
     from particlebed.physics.gas import preload as gas_preload

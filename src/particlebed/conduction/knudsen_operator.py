@@ -1,8 +1,11 @@
-"""The system matrix of the Knudsen gas model, assembled per condition in compiled code.
+"""The system matrix of a gas model without interface jumps (the Knudsen model and any other
+:class:`~particlebed.physics.gas_models.GasModel` whose ``interface_jump`` is False),
+assembled per condition in compiled code.
 
-Every gas tetrahedron e conducts with k_g / (1 + 2 g / l_e) (``physics.rarefaction``), l_e its
-pore size, g the jump distance of the condition; every solid one with k_s. Solid and gas share
-their nodes (no interface jump in this model). So
+Every gas tetrahedron e conducts with the model's ``element_conductivity`` (the Knudsen
+model's k_g / (1 + 2 g / l_e), ``physics.rarefaction``), l_e its pore size, g the jump
+distance of the condition; every solid one with k_s. Solid and gas share their nodes (no
+interface jump in these models). So, for the Knudsen model,
 
     A(k_s, k_g, g) = sum_e c_e K_e,    c_e = k_s (solid) or k_g / (1 + 2 g / l_e) (gas),
 
@@ -16,6 +19,10 @@ element has its own exact weight: no pore-size classes, no interpolation.
 import numpy as np
 import scipy.sparse as sp
 from numba import njit, prange
+
+from particlebed.physics.gas_models import GAS_MODELS, GasModel
+
+KNUDSEN = GAS_MODELS["knudsen"]
 
 
 class KnudsenOperator:
@@ -52,17 +59,22 @@ class KnudsenOperator:
         self.n = n
         self.n_gas_elements = int(gas.size)
 
-    def element_conductivities(self, k_s: float, k_g: float, jump_distance_D: float) -> np.ndarray:
-        """c_e of every element (W/m K): k_s in the solid, k_g / (1 + 2 g / l_e) in the gas."""
+    def element_conductivities(
+        self, k_s: float, k_g: float, jump_distance_D: float, gas_model: GasModel = KNUDSEN
+    ) -> np.ndarray:
+        """c_e of every element (W/m K): k_s in the solid, the gas model's conductivity at the
+        element's pore size in the gas (k_g / (1 + 2 g / l_e) for the Knudsen model)."""
         c = np.where(self.solid, k_s, 0.0)
         if k_g != 0.0:
-            c[self.gas] = k_g / (1.0 + 2.0 * jump_distance_D / self.gas_pore_size_D)
+            c[self.gas] = gas_model.element_conductivity(k_g, self.gas_pore_size_D, jump_distance_D)
         return c
 
-    def matrix(self, k_s: float, k_g: float, jump_distance_D: float) -> sp.csr_matrix:
+    def matrix(
+        self, k_s: float, k_g: float, jump_distance_D: float, gas_model: GasModel = KNUDSEN
+    ) -> sp.csr_matrix:
         """A = sum_e c_e K_e (W/m K; nondimensional lengths). With k_g = 0 the gas entries
         are explicit zeros on the common pattern."""
-        c = self.element_conductivities(k_s, k_g, jump_distance_D)
+        c = self.element_conductivities(k_s, k_g, jump_distance_D, gas_model)
         data = _weighted_stiffness(self.points, self.tets, self.slots, c, self.indices.size)
         return sp.csr_matrix((data, self.indices, self.indptr), shape=(self.n, self.n))
 

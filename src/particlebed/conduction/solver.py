@@ -25,16 +25,20 @@ Q / D = sum of (A u)_i over the top nodes; k = Q / (H dT) = (Q/D) / (H/D).
 
 import time
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
 from numba import njit
 
+from particlebed.conduction.linear_solvers import SolveHints
 from particlebed.conduction.mesh import CubeMesh
+
+if TYPE_CHECKING:
+    from particlebed.conduction.linear_solvers import LinearSolver
+    from particlebed.physics.gas_models import GasModel
 from particlebed.conduction.multigrid import (
-    CompiledCSR,
     RowBlocks,
-    VCycle,
     csr_matvec,
     slab_order,
 )
@@ -63,8 +67,17 @@ class ConductionProblem:
     ``pore_size_D`` (the pore size of every gas tetrahedron, in D, in mesh order), every
     (k_s, k_g, g) of the Knudsen model (``conduction/knudsen_operator.py``)."""
 
-    def __init__(self, mesh: CubeMesh, pore_size_D: np.ndarray | None = None) -> None:
+    def __init__(
+        self,
+        mesh: CubeMesh,
+        pore_size_D: np.ndarray | None = None,
+        solver: "LinearSolver | str | None" = None,
+    ) -> None:
+        from particlebed.conduction.linear_solvers import get_linear_solver
+
         t0 = time.perf_counter()
+        #: the linear solver strategy (``conduction/linear_solvers.py``; default CG with AMG)
+        self.solver = get_linear_solver(solver if solver is not None else self.default_solver)
         self.mesh = mesh
         n = mesh.points.shape[1]
         iface_nodes = np.unique(mesh.interface)
@@ -100,10 +113,6 @@ class ConductionProblem:
         self.assembly_time_s = time.perf_counter() - t0
         # earlier solutions per key: their span gives the Galerkin initial guess of the next solve
         self._snapshots: dict[str, list[np.ndarray]] = {}
-        # AMG hierarchies per key, reused as the preconditioner of later conditions (the
-        # matrix changes only in its coefficients): (size, preconditioner, CG iterations of
-        # its first solve, log10 coefficients), the most recent last
-        self._amg: dict[str, list[tuple]] = {}
 
     #: Earlier solutions kept per key for the initial guess (memory: this many vectors). 0,
     #: the default: every solve starts from 1/2 everywhere, so a condition's k depends on that
@@ -112,99 +121,19 @@ class ConductionProblem:
     #: 6 the Galerkin guess saves about a fifth of the solve time over the paper's grid
     #: (BENCHMARKS.md), at that price.
     max_snapshots = 0
-    #: AMG hierarchies kept per key (one per pressure of a T x P grid; memory: each is about
-    #: the size of the matrix) when :attr:`reuse_within` allows reuse.
-    max_hierarchies = 3
-    #: a stored AMG hierarchy preconditions a condition whose log10 coefficients (k_g / k_s,
-    #: interface conductance or jump distance / k_s) are all within this of its own. 0, the
-    #: default: every solve builds the hierarchy of its own matrix, so that its k does not
-    #: depend on the conditions solved before it (reuse within a factor 100 saved 2 of 157 s
-    #: over the paper's 21 conditions on the 4 D DEM cube of the 330 um paper bed).
-    reuse_within = 0.0
-    #: CG preconditioner, a key of :data:`PRECONDITIONERS`.
-    preconditioner = "classical"
-    #: CG iterations before a solve gives up (SolverError); the paper's cubes take 15-100.
-    max_iterations = 2000
-    #: BLAS threads during CG (None: leave BLAS as it is).
-    blas_threads: int | None = 1
-    #: coarse space added to the AMG preconditioner: "solids" (one constant per connected
-    #: piece of solid, :func:`solid_pieces`) or "none"
-    coarse_space = "solids"
-
-    def _cg(
-        self,
-        Aff: sp.csr_matrix,
-        rhs: np.ndarray,
-        x0: np.ndarray,
-        rtol: float,
-        key: str,
-        coeffs: np.ndarray,
-        free: np.ndarray | None = None,
-        slabs: tuple[np.ndarray, RowBlocks] | None = None,
-    ) -> tuple[np.ndarray, int]:
-        """CG to the relative residual ``rtol`` from ``x0``, preconditioned by a stored
-        hierarchy whose ``coeffs`` are within :attr:`reuse_within` of these, else by a new one
-        (a stored one that needs over twice its first solve's iterations is replaced), and,
-        given the ``free`` nodes, by the coarse space of :attr:`coarse_space`.
-
-        BLAS runs on ``blas_threads`` (1) here: CG's vector operations are too small to gain
-        from more, and threads that spin beside another busy process (a second study worker)
-        made every iteration about twice as slow (BENCHMARKS.md)."""
-        from scipy.sparse.linalg import LinearOperator
-        from threadpoolctl import threadpool_limits
-
-        from particlebed.numerics import conjugate_gradients
-
-        stored = [h for h in self._amg.get(key, []) if h[0] == Aff.shape[0]]
-        near = [h for h in stored if np.all(np.abs(h[3] - coeffs) < self.reuse_within)]
-        entry = min(near, key=lambda h: np.abs(h[3] - coeffs).sum()) if near else None
-        # CG's products on numba's threads (the same to the last bit as scipy's), its inner
-        # products in a fixed order (particlebed.numerics: the same on every CPU)
-        A_op = LinearOperator(Aff.shape, matvec=CompiledCSR(Aff).__matmul__, dtype=np.float64)
-        with threadpool_limits(limits=self.blas_threads, user_api="blas"):
-            for _attempt in (0, 1):
-                if entry is None:
-                    build = PRECONDITIONERS[self.preconditioner]
-                    blocks = None if slabs is None else slabs[1]
-                    entry = (Aff.shape[0], build(Aff, blocks), None, coeffs)
-                it = 0
-
-                def count(_):
-                    nonlocal it
-                    it += 1
-
-                reused = entry[2] is not None
-                limit = 2 * entry[2] + 20 if reused else self.max_iterations
-                M = entry[1]
-                if self.coarse_space == "solids" and free is not None:
-                    Z = self._piece_basis(free)
-                    M = _balanced(Aff, M, Z if slabs is None else Z[slabs[0]])
-                x, info = conjugate_gradients(
-                    A_op.matvec, rhs, x0, M.matvec, rtol=rtol, maxiter=limit, callback=count
-                )
-                if info == 0 or not reused:
-                    break
-                stored = [h for h in stored if h is not entry]  # no longer fits: rebuild
-                entry = None
-        if info != 0:
-            from particlebed.errors import SolverError
-
-            raise SolverError(
-                f"CG did not reach the relative residual {rtol:g} in {it} iterations "
-                f"({Aff.shape[0]} unknowns)"
-            )
-        if entry[2] is None and self.reuse_within > 0:
-            stored = [*stored, (entry[0], entry[1], it, entry[3])][-self.max_hierarchies :]
-        self._amg[key] = stored
-        return x, it
+    #: The linear solver of every problem that is given none: a
+    #: :class:`~particlebed.conduction.linear_solvers.LinearSolver` (CG with classical AMG
+    #: balanced by the solid pieces, :class:`AmgConjugateGradients`, by default). Set per
+    #: problem with ``ConductionProblem(mesh, solver=...)``.
+    default_solver: "LinearSolver | None" = None
 
     def last_element_conductivities(self) -> np.ndarray:
         """The conductivity (W/m K) of every tetrahedron in the last solve: k_s in the solid;
         in the gas k_g / (1 + 2 g / l_e) with the Knudsen model, the bulk k_g with the jump
         model (whose rarefaction sits on the interfaces), 0 in a solid-only solve."""
-        k_s, k_g, g_D = self._last_coefficients
+        k_s, k_g, g_D, model = self._last_coefficients
         if g_D is not None:
-            return self.knudsen.element_conductivities(k_s, k_g, g_D)
+            return self.knudsen.element_conductivities(k_s, k_g, g_D, model)
         return np.where(self.mesh.solid, k_s, k_g)
 
     def forget(self, key: str | None = None) -> None:
@@ -212,11 +141,11 @@ class ConductionProblem:
         then the free block's cached positions too; memory: a hierarchy is about the size of
         the matrix), e.g. after a solve that is not repeated or before the fields are written.
         Later solves build what they need again."""
-        for store in (self._amg, self._snapshots):
-            if key is None:
-                store.clear()
-            else:
-                store.pop(key, None)
+        self.solver.forget(key)
+        if key is None:
+            self._snapshots.clear()
+        else:
+            self._snapshots.pop(key, None)
         if key is None:
             self._free_positions = None
             self._slab_cache = None
@@ -389,7 +318,7 @@ class ConductionProblem:
         return self._knudsen
 
     def cap_conductances(
-        self, k_s: float, k_g: float, jump_distance_D: float
+        self, k_s: float, k_g: float, jump_distance_D: float, gas_model: "GasModel | None" = None
     ) -> tuple[np.ndarray, np.ndarray]:
         """(h, h_vacuum) of every contact class (W/m K per D: the conductance per area between
         opposite points of two caps, ``conduction/subgrid.py``) for k_s, k_g (W/m K) and the
@@ -399,8 +328,12 @@ class ConductionProblem:
         (second order: in vacuum 0.5 % and 0.15 % off the extrapolation, which agrees with the
         one from the next finer pair to 0.03 %); for a gap from the grid alone (its film has no
         neck rim: 0.02 % off), and a gap has no solid part. The solid-only h is linear in k_s:
-        it is computed once, for k_s = 1."""
+        it is computed once, for k_s = 1. ``gas_model`` gives the film's gap law
+        (default the Knudsen model's: k_g / (delta + 2 g), as every built-in model's)."""
         from particlebed.conduction.subgrid import InnerProblem
+        from particlebed.physics.gas_models import GAS_MODELS
+
+        model = GAS_MODELS["knudsen"] if gas_model is None else gas_model
 
         out, vac = [], []
         for c, pair in enumerate(self.mesh.contact_classes):
@@ -409,22 +342,30 @@ class ConductionProblem:
                 self._inner[c] = ([InnerProblem(pair, resolution=r) for r in grids], {})
             problems, memo = self._inner[c]
             for key in ((1.0, 0.0, 0.0), (k_s, k_g, jump_distance_D)):
-                if key not in memo:
+                memo_key = (*key, model)
+                if memo_key not in memo:
                     if key[1] == 0.0 and pair.neck_radius_D == 0.0:
-                        memo[key] = 0.0
+                        memo[memo_key] = 0.0
                         continue
-                    v = [p.cap_conductance(*key) for p in problems]
-                    memo[key] = v[0] if len(v) == 1 else (4.0 * v[1] - v[0]) / 3.0
-            h_vac = k_s * memo[(1.0, 0.0, 0.0)]
+                    v = [p.cap_conductance(*key, gas_model=model) for p in problems]
+                    memo[memo_key] = v[0] if len(v) == 1 else (4.0 * v[1] - v[0]) / 3.0
+            h_vac = k_s * memo[(1.0, 0.0, 0.0, model)]
             vac.append(h_vac)
-            out.append(h_vac if k_g == 0.0 else memo[(k_s, k_g, jump_distance_D)])
+            out.append(h_vac if k_g == 0.0 else memo[(k_s, k_g, jump_distance_D, model)])
         return np.array(out), np.array(vac)
 
-    def cap_matrix(self, k_s: float, k_g: float, jump_distance_D: float, size: int):
+    def cap_matrix(
+        self,
+        k_s: float,
+        k_g: float,
+        jump_distance_D: float,
+        size: int,
+        gas_model: "GasModel | None" = None,
+    ):
         """sum over contact classes of (h_c - h_vac,c) C_c + h_vac,c C_neck,c (``size`` x
         ``size``; the caps' nodes are mesh nodes, and a larger system, with gas-side
         duplicates, gets zeros beyond them)."""
-        h, vac = self.cap_conductances(k_s, k_g, jump_distance_D)
+        h, vac = self.cap_conductances(k_s, k_g, jump_distance_D, gas_model)
         C = sum(
             (hc - hv) * Cc + hv * Cn
             for hc, hv, Cc, Cn in zip(h, vac, self._caps, self._caps_neck, strict=True)
@@ -450,24 +391,38 @@ class ConductionProblem:
         rtol: float = 1e-7,
         key: str = "default",
         jump_distance_m: float | None = None,
+        gas_model: "GasModel | str | None" = None,
     ) -> ConductionSolution:
         """Solve for k_s, k_g (W/m K) and R_K (m^2 K/W; None: perfect interfaces).
 
-        With ``jump_distance_m`` (g, m) the Knudsen gas model is solved instead: no interface
-        resistance, every gas element at k_g / (1 + 2 g / l) (``kapitza_resistance_m2K_W`` is
-        then only recorded). ``k_g = 0`` drops the gas entirely (solid-only problem, true
+        ``gas_model`` (a :class:`~particlebed.physics.gas_models.GasModel` or its name): one
+        without interface jumps (the Knudsen model) sets every gas element to its
+        ``element_conductivity`` at the element's pore size and the jump distance
+        ``jump_distance_m`` (g, m; default k_g R_K), with no interface resistance
+        (``kapitza_resistance_m2K_W`` is then only recorded); one with jumps (the paper's)
+        puts R_K on every interface. None: the Knudsen model if ``jump_distance_m`` is given,
+        else the jump model. ``k_g = 0`` drops the gas entirely (solid-only problem, true
         vacuum). ``rtol`` is CG's relative residual: 1e-7 moved k_sg by at most 1.2e-6 against
         1e-8 over seven conditions of the paper's grid on the 4 D cube of the 330 um paper bed
         (BENCHMARKS.md), far below the discretisation error (0.5-1 %).
         """
+        from particlebed.physics.gas_models import get_gas_model
+
         t0 = time.perf_counter()
         D = self.mesh.diameter_m
-        knudsen = jump_distance_m is not None and k_g != 0.0
+        if gas_model is None:
+            gas_model = "jump" if jump_distance_m is None else "knudsen"
+        model = get_gas_model(gas_model)
+        if not model.interface_jump and jump_distance_m is None and k_g != 0.0:
+            if kapitza_resistance_m2K_W is None:
+                raise ValueError(f"the {model.name} gas model needs the jump distance")
+            jump_distance_m = k_g * kapitza_resistance_m2K_W
+        knudsen = not model.interface_jump and k_g != 0.0
         merged = kapitza_resistance_m2K_W is None or knudsen
         h = None if merged else D / kapitza_resistance_m2K_W
         if knudsen:
             g_D = jump_distance_m / D
-            A = self.knudsen.matrix(k_s, k_g, g_D)
+            A = self.knudsen.matrix(k_s, k_g, g_D, model)
             h = g_D  # the AMG reuse test compares this coefficient between conditions
         elif k_g == 0.0 and merged and self.pore_size_D is not None:
             # solid only, with the Knudsen model's operator (the same P1 stiffness on the
@@ -481,7 +436,7 @@ class ConductionProblem:
             g_D = 0.0 if kapitza_resistance_m2K_W is None else k_g * kapitza_resistance_m2K_W / D
         n = A.shape[0]
         if self._caps:
-            A = (A + self.cap_matrix(k_s, k_g, g_D, n)).tocsr()
+            A = (A + self.cap_matrix(k_s, k_g, g_D, n, model)).tocsr()
         if merged:
             bottom, top = np.unique(self.mesh.bottom), np.unique(self.mesh.top)
         else:
@@ -510,7 +465,13 @@ class ConductionProblem:
             # the hierarchy of a nearby condition (within reuse_within in log10 of k_g/k_s and
             # of the interface conductance or jump distance) preconditions this one
             coeffs = np.log10([max(k_g / k_s, 1e-300), max((h or 0.0) / k_s, 1e-300)])
-            x, it = self._cg(Aff, rhs, x0, rtol, key, coeffs, free, slabs)
+
+            def coarse_basis(free=free, slabs=slabs):
+                Z = self._piece_basis(free)
+                return Z if slabs is None else Z[slabs[0]]
+
+            hints = SolveHints(key, coeffs, None if slabs is None else slabs[1], coarse_basis)
+            x, it = self.solver.solve(Aff, rhs, x0, rtol, hints)
             if order is None:
                 u[free] = x
             else:
@@ -528,7 +489,7 @@ class ConductionProblem:
         scale = max(abs(q_top), abs(q_bottom), 1e-6 * max(k_s, k_g) * H)
         imbalance = abs(q_top - q_bottom) / scale
         self.last_temperature = u
-        self._last_coefficients = (k_s, k_g, g_D if knudsen else None)
+        self._last_coefficients = (k_s, k_g, g_D if knudsen else None, model)
         return ConductionSolution(
             k_W_mK=k,
             flux_top=q_top,
@@ -722,71 +683,10 @@ def solid_pieces(mesh: CubeMesh) -> np.ndarray:
     return np.where(in_solid, label - (0 if in_solid.all() else 1), -1)
 
 
-def _balanced(A: sp.csr_matrix, M, Z: sp.csr_matrix):
-    """The preconditioner M balanced with the coarse space Z (n x c):
-    (I - QA) M (I - AQ) + Q with Q = Z (Z^T A Z)^-1 Z^T (symmetric). A Z is formed once (it has
-    about one entry per row near a solid piece), so the balancing costs two sparse products far
-    cheaper than one with A per application. (The additive M + Q took 28 instead of 15 CG
-    iterations on the solid-only problem of a 2 D cube, BENCHMARKS.md.)"""
-    from scipy.sparse.linalg import LinearOperator
-
-    from particlebed.numerics import cholesky_factor, cholesky_solve
-
-    if Z.shape[1] == 0:
-        return M
-    AZ = (A @ Z).tocsr()
-    ZTA = AZ.T.tocsr()  # (A Z)^T = Z^T A: A is symmetric
-    try:  # written out, not LAPACK's: the same factor on every CPU
-        fac = cholesky_factor((Z.T @ AZ).toarray())
-    except np.linalg.LinAlgError:  # a piece without a free conducting node: AMG alone
-        return M
-    ZT = Z.T.tocsr()
-
-    def apply(r):
-        y = cholesky_solve(fac, ZT @ r)
-        v = M @ (r - AZ @ y)
-        return v + Z @ (y - cholesky_solve(fac, ZTA @ v))
-
-    return LinearOperator(A.shape, matvec=apply, dtype=float)
-
-
-#: Blocks of the Gauss-Seidel smoother on the finer levels of the classical AMG V-cycle
-#: (:func:`particlebed.conduction.multigrid.block_gauss_seidel`), slabs of the cube in z, each
-#: swept on its own thread. The number is fixed, not the machine's: the same preconditioner,
-#: and the same k, on any number of threads. 1: pyamg's Gauss-Seidel.
-SMOOTHER_BLOCKS = 2
-
-
-def classical_amg(A: sp.csr_matrix, row_blocks: RowBlocks | None = None):
-    """Classical (Ruge-Stueben) AMG V-cycle for the SPD matrix ``A``: strength threshold 0.5,
-    one forward Gauss-Seidel sweep before the coarse correction and one backward after (so the
-    cycle is symmetric, as CG needs), in the ``row_blocks`` at once on the levels of 50,000
-    rows or more (:class:`~particlebed.conduction.multigrid.VCycle`). Over the paper's grid on a
-    330 um DEM cube it took half the time of smoothed aggregation (BENCHMARKS.md). In double
-    precision: a single-precision hierarchy saved 20 % per CG iteration on the 4 D cube of the
-    330 um paper bed, but on the first 5 D quick cube of that bed CG then did not converge in
-    2000 iterations at 27 C, 760 Torr (19 in double; BENCHMARKS.md)."""
-    import pyamg
-
-    ml = pyamg.ruge_stuben_solver(
-        A,
-        strength=("classical", {"theta": 0.5}),
-        presmoother=("gauss_seidel", {"sweep": "forward"}),
-        postsmoother=("gauss_seidel", {"sweep": "backward"}),
-        max_coarse=500,
-    )
-    return VCycle(ml, row_blocks).as_operator()
-
-
-def smoothed_aggregation_amg(A: sp.csr_matrix, row_blocks: RowBlocks | None = None):
-    """pyamg's smoothed aggregation with its defaults (symmetric Gauss-Seidel): the solver's
-    first preconditioner, kept for comparison (``row_blocks`` is not used)."""
-    import pyamg
-
-    ml = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=500)
-    return VCycle(ml).as_operator()
-
-
-#: CG preconditioners by name: each maps an SPD csr matrix (and the smoother's row blocks, or
-#: None) to something CG can apply.
-PRECONDITIONERS = {"classical": classical_amg, "smoothed_aggregation": smoothed_aggregation_amg}
+# the preconditioners live with the solver strategies; imported here for older callers
+from particlebed.conduction.linear_solvers import (  # noqa: E402, F401
+    PRECONDITIONERS,
+    SMOOTHER_BLOCKS,
+    classical_amg,
+    smoothed_aggregation_amg,
+)

@@ -16,7 +16,7 @@ from particlebed.conduction.mesh import CubeMesh, MeshResolution, build_mesh
 from particlebed.conduction.solver import ConductionProblem
 from particlebed.physics import gas as gas_library
 from particlebed.physics.gas import gas_interface
-from particlebed.physics.rarefaction import DEFAULT_GAS_MODEL, check_gas_model
+from particlebed.physics.gas_models import DEFAULT_GAS_MODEL, GasModel, get_gas_model
 from particlebed.physics.solid import SolidMaterial
 
 TORR = 101325.0 / 760.0
@@ -90,13 +90,14 @@ def cube_conductivity(
     on_case=None,
     conditions: list[tuple[float, float]] | None = None,
     rtol: float = 1e-7,
-    gas_model: str = DEFAULT_GAS_MODEL,
+    gas_model: str | GasModel = DEFAULT_GAS_MODEL,
 ) -> tuple[ConductivityResult, ConductionProblem]:
     """Mesh once, then solve every (T, P) and the vacuum case per T.
 
-    ``gas_model`` is ``"knudsen"`` (default: every gas element at k_g / (1 + 2 g / l) with its
-    local pore size l, no interface jump; right from continuum to free-molecular flow) or
-    ``"jump"`` (the paper's: bulk k_g and the Kapitza resistance on every interface;
+    ``gas_model`` is a registered :class:`~particlebed.physics.gas_models.GasModel` or its
+    name: ``"knudsen"`` (default: every gas element at k_g / (1 + 2 g / l) with its local pore
+    size l, no interface jump; right from continuum to free-molecular flow) or ``"jump"`` (the
+    paper's: bulk k_g and the Kapitza resistance on every interface;
     ``physics/rarefaction.py``).
 
     ``conditions`` (K, Pa pairs), when given, replaces the grid of ``temperatures_K`` x
@@ -112,7 +113,7 @@ def cube_conductivity(
     silica); with the Knudsen model that gas part is a few per cent of k_s
     (docs/conduction.md).
     """
-    check_gas_model(gas_model)
+    model = get_gas_model(gas_model)
     t0 = time.perf_counter()
     # CoolProp (3.4 s to import, its module set-up holding Python's lock) loads on the core
     # that the mesher's forked copy leaves idle: started before the mesh, the import held up
@@ -124,12 +125,12 @@ def cube_conductivity(
     )
     problem = ConductionProblem(m, pore_size_D=gas_pore_size(geometry, m))
     t1 = time.perf_counter()
-    knudsen = gas_model == "knudsen"
 
     def solve(ks: float, gi, key: str):
-        g = gi.jump_distance_m if knudsen else None
+        g = None if model.interface_jump else gi.jump_distance_m
         k_g = gi.state.conductivity_W_mK
-        return problem.solve(ks, k_g, gi.kapitza_resistance_m2K_W, rtol, key, jump_distance_m=g)
+        r_k = gi.kapitza_resistance_m2K_W
+        return problem.solve(ks, k_g, r_k, rtol, key, jump_distance_m=g, gas_model=model)
 
     cases = []
     conds = (
@@ -162,7 +163,7 @@ def cube_conductivity(
         cases.append(_case(T, P, sol, vac))
         if on_case is not None:
             on_case(cases[-1])
-    return replace(_result(geometry, m, problem, cases, t0, t1), gas_model=gas_model), problem
+    return replace(_result(geometry, m, problem, cases, t0, t1), gas_model=model.name), problem
 
 
 def gas_pore_size(geometry: CubeGeometry, mesh: CubeMesh) -> np.ndarray:

@@ -49,6 +49,10 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from particlebed.physics.gas_models import GAS_MODELS, GasModel
+
+KNUDSEN = GAS_MODELS["knudsen"]
+
 #: Default cap radius b / R (R the smaller sphere of the pair).
 CAP_RADIUS_R = 0.3
 
@@ -160,22 +164,32 @@ class InnerProblem:
         self.I = _Grid([a] if a > 0 else [], 2000.0, L, resolution, a, b)
         self.II = _Grid([], 200.0, L, resolution, 0.0, b)
 
-    def _film_per_area(self, grid: _Grid, k_s: float, k_g: float, g: float) -> np.ndarray:
-        """H(r) at the Gauss points: the half film to the midplane, less the solid layer of
-        the same thickness that the flat half-space counts (module docstring)."""
+    def _film_per_area(
+        self, grid: _Grid, k_s: float, k_g: float, g: float, gas_model: GasModel = KNUDSEN
+    ) -> np.ndarray:
+        """H(r) at the Gauss points: the half film to the midplane (length w / 2 + g_gap,
+        :meth:`GasModel.gap_jump_distance`), less the solid layer of the same thickness that
+        the flat half-space counts (module docstring)."""
         rg = grid.gauss[0]
         if k_g <= 0.0:
             return np.zeros_like(rg)
         half = 0.5 * self.pair.film_width(rg)
-        return 1.0 / ((half + g) / k_g - half / k_s)
+        return 1.0 / ((half + gas_model.gap_jump_distance(g)) / k_g - half / k_s)
 
-    def contact_heat(self, k_s: float, k_g: float = 0.0, jump_distance_D: float = 0.0) -> float:
+    def contact_heat(
+        self,
+        k_s: float,
+        k_g: float = 0.0,
+        jump_distance_D: float = 0.0,
+        gas_model: GasModel = KNUDSEN,
+    ) -> float:
         """Problem I: the heat (W/m K x D, per radian) that the real contact (the neck at the
         midplane temperature, the film beyond it) draws from the far field at 1."""
         from particlebed.numerics import EnvelopeCholesky
 
         G, a = self.I, self.pair.neck_radius_D
-        A = k_s * G.K + G.film_matrix(self._film_per_area(G, k_s, k_g, jump_distance_D), a)
+        film = self._film_per_area(G, k_s, k_g, jump_distance_D, gas_model)
+        A = k_s * G.K + G.film_matrix(film, a)
         fixed = np.concatenate([G.neck, G.far])  # a gap has no neck: the film alone
         u = np.zeros(G.n)
         u[G.far] = 1.0
@@ -186,17 +200,23 @@ class InnerProblem:
         return float((A @ u)[G.far].sum())
 
     def cap_conductance(
-        self, k_s: float, k_g: float = 0.0, jump_distance_D: float = 0.0, rtol: float = 1e-7
+        self,
+        k_s: float,
+        k_g: float = 0.0,
+        jump_distance_D: float = 0.0,
+        rtol: float = 1e-7,
+        gas_model: GasModel = KNUDSEN,
     ) -> float:
         """h (W/m K per D, i.e. W/m^2 K times D): the conductance per area that joins each
         point of one cap to the point opposite it on the other cap, such that problem II (the
         caps so joined, the film beyond them) draws the same heat from the far field as the
         real contact (problem I). ``k_s``, ``k_g`` in W/m K, the jump distance g in D (0: no
-        jump; with ``k_g = 0`` the solid alone). Per side the cap sees 2 h to the midplane."""
+        jump; with ``k_g = 0`` the solid alone). Per side the cap sees 2 h to the midplane.
+        ``gas_model``: the film's gap law (:meth:`GasModel.gap_jump_distance`)."""
         from scipy.optimize import brentq
 
-        target = self.contact_heat(k_s, k_g, jump_distance_D)
-        heat = self._cap_response(k_s, k_g, jump_distance_D)
+        target = self.contact_heat(k_s, k_g, jump_distance_D, gas_model)
+        heat = self._cap_response(k_s, k_g, jump_distance_D, gas_model)
         b = self.pair.cap_radius_D
         shorted = heat(np.inf)
         if not target < shorted:
@@ -214,7 +234,7 @@ class InnerProblem:
         t = 0.5 * float(self.pair.film_width(np.array([b]))[0])
         return H / (2.0 * (1.0 + H * t / k_s))
 
-    def _cap_response(self, k_s: float, k_g: float, jump_distance_D: float):
+    def _cap_response(self, k_s: float, k_g: float, jump_distance_D: float, gas_model: GasModel):
         """heat(H): problem II's heat from the far field for the per-area conductance H from
         the flat cap to the midplane, by the Woodbury identity on one factorisation (the
         coupling touches only the cap nodes). Its linear algebra is particlebed.numerics'
@@ -222,7 +242,8 @@ class InnerProblem:
         from particlebed.numerics import EnvelopeCholesky, dense_solve, dot, matmul
 
         G, b = self.II, self.pair.cap_radius_D
-        A = k_s * G.K + G.film_matrix(self._film_per_area(G, k_s, k_g, jump_distance_D), b)
+        film = self._film_per_area(G, k_s, k_g, jump_distance_D, gas_model)
+        A = k_s * G.K + G.film_matrix(film, b)
         M = G.film_matrix(np.ones_like(G.gauss[0]), 0.0, r_to=b)  # cap mass, per area
         free = np.ones(G.n, bool)
         free[G.far] = False

@@ -40,6 +40,7 @@ import numpy as np
 from particlebed.errors import ParameterError, check_range
 from particlebed.network.conductances import PairGeometry, pair_conductances, wall_conductances
 from particlebed.network.solver import face_radii, find_pairs, prepare_hierarchy, solve_plates
+from particlebed.numerics.solvers import LinearSolver
 from particlebed.physics.solid import SolidMaterial, load_material
 from particlebed.structure.packing import Packing
 
@@ -236,7 +237,7 @@ def network_conductivity(
     profile_bin_D: float = 1.0,
     wall_bin_D: float = 0.5,
     wall_range_D: float = 5.0,
-    solver: str = "auto",
+    solver: "str | LinearSolver" = "auto",
     max_memory_bytes: int | None = None,
     keep_fields: bool = True,
     progress=None,
@@ -273,7 +274,8 @@ def network_conductivity(
         next to them by sphere-wall conductances (``conductances.wall_conductances``), k over
         the walls' distance.
     solver
-        "auto", "direct" or "amg" (``solver.solve_plates``).
+        "auto", "direct" or "amg" (``solver.solve_plates``), or a linear solver strategy
+        (``particlebed.numerics.solvers.LinearSolver``, e.g. ``DirectCholesky()``).
     max_memory_bytes
         Refuse beds whose estimate exceeds this (default 80 % of the available memory).
     keep_fields
@@ -317,8 +319,10 @@ def network_conductivity(
     check_range("profile_bin", profile_bin_D, 0.05, 10.0, unit=" D")
     check_range("wall_bin", wall_bin_D, 0.05, 10.0, unit=" D")
     check_range("wall_range", wall_range_D, 0.1, 50.0, unit=" D")
-    if solver not in ("auto", "direct", "amg"):
-        raise ParameterError("solver", solver, "auto, direct or amg")
+    if isinstance(solver, str) and solver not in ("auto", "direct", "amg"):
+        raise ParameterError("solver", solver, "auto, direct or amg, or a LinearSolver")
+    if not isinstance(solver, str) and not callable(getattr(solver, "solve", None)):
+        raise ParameterError("solver", type(solver).__name__, "auto, direct, amg or a LinearSolver")
     if boundary not in BOUNDARIES:
         raise ParameterError("boundary", boundary, " or ".join(BOUNDARIES))
     pk = _read(packing)

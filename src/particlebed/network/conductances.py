@@ -64,8 +64,12 @@ Radiation is not a pair conductance here: k_r (``physics/radiation.py``) is adde
 
 import weakref
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from particlebed.physics.gas_models import GasModel
 
 #: Gauss-Legendre nodes of the outer-film correction (its integrand is smooth on [a, r_c]; 12
 #: nodes in float32 match quad to 1e-4 of the whole film).
@@ -190,7 +194,7 @@ def outer_film(
     gas_conductivity_W_mK: float,
     jump_distance_m: float,
     geometry: PairGeometry,
-    gas_model: str = "knudsen",
+    gas_model: "str | GasModel" = "knudsen",
 ) -> np.ndarray:
     """The film of the exact lens gap minus that of its parabola, W/K: the integral over
     [a, r_c] of 2 pi r [k_g,tube(r) - k_g / (delta + r^2 / R_eq + 2 g)], by Gauss-Legendre
@@ -199,13 +203,14 @@ def outer_film(
     and k_g / (h(r) + 2 g) with the jump model (a jump at each end); both are k_g / (h + 2 g)
     where h << R. Where it matters (r ~ R) the film, not the solid, limits the flux, so it is
     added without the spreading correction."""
+    from particlebed.physics.gas_models import get_gas_model
+
+    model = get_gas_model(gas_model)
     rw, h, pore, parab0 = _outer_nodes(geometry)
     g = np.float32(jump_distance_m)
-    if gas_model == "knudsen":
-        exact = h * (1.0 + 2.0 * g / pore)
-    else:
-        exact = h + 2.0 * g
-    integrand = rw * (1.0 / exact - 1.0 / (parab0 + 2.0 * g))
+    g_gap = np.float32(model.gap_jump_distance(jump_distance_m))  # the inner film's law
+    exact = model.film_length(h, pore, g)
+    integrand = rw * (1.0 / exact - 1.0 / (parab0 + 2.0 * g_gap))
     return gas_conductivity_W_mK * integrand.sum(axis=1, dtype=np.float64)
 
 
@@ -248,7 +253,7 @@ def wall_conductances(
     gas_conductivity_W_mK: float,
     jump_distance_m: float,
     matrix_coefficient: float = MATRIX_COEFFICIENT,
-    gas_model: str = "knudsen",
+    gas_model: "str | GasModel" = "knudsen",
 ) -> np.ndarray:
     """Sphere-wall conductances, W/K, of spheres next to an isothermal plane wall, given as the
     pairs with their mirror images (``image_geometry``: gap 2 delta, R_i = R_j, the JKR neck
@@ -286,6 +291,7 @@ def matrix_conductance(
     jump_distance_m: float,
     geometry: PairGeometry,
     coefficient: float = MATRIX_COEFFICIENT,
+    gas_model: "str | GasModel" = "knudsen",
 ) -> np.ndarray:
     """Gas-matrix conductance C k_g / (1 + 2 g / l) A_face / d, W/K.
 
@@ -297,16 +303,17 @@ def matrix_conductance(
     (two-point flux) discretisation, for any packing; C = 1 is the dilute limit (spheres
     vanishing, k -> k_g). The Knudsen factor l / (l + 2 g) uses the pair's hydraulic pore size
     l = 4 V_pore / S = (2/3) (R_i + R_j) eps / (1 - eps), eps the porosity of the two spheres'
-    Voronoi cells (``PairGeometry.porosity``); both gas models use it (a gas path through the
-    pores crosses two interfaces in the jump model too)."""
-    from particlebed.physics.rarefaction import knudsen_factor
+    Voronoi cells (``PairGeometry.porosity``); the factor is the gas model's
+    ``matrix_factor``, the same for both built-in models (a gas path through the pores
+    crosses two interfaces in the jump model too)."""
+    from particlebed.physics.gas_models import get_gas_model
 
     eps = geometry.porosity
     pore = 2.0 / 3.0 * (geometry.radius_i_m + geometry.radius_j_m) * eps / (1.0 - eps)
     return (
         coefficient
         * gas_conductivity_W_mK
-        * knudsen_factor(pore, jump_distance_m)
+        * get_gas_model(gas_model).matrix_factor(pore, jump_distance_m)
         * geometry.face_area_m2
         / geometry.distance_m
     )
@@ -318,17 +325,20 @@ def pair_conductances(
     gas_conductivity_W_mK: float,
     jump_distance_m: float,
     matrix_coefficient: float = MATRIX_COEFFICIENT,
-    gas_model: str = "knudsen",
+    gas_model: "str | GasModel" = "knudsen",
 ) -> PairConductances:
     """Every pair's conductance at one condition (module docstring), W/K.
 
     ``gas_conductivity_W_mK`` = 0 is vacuum (solid only: the neck with its body resistance).
     ``matrix_coefficient``: C of :func:`matrix_conductance` (0 switches it off);
-    ``gas_model``: "knudsen" or "jump", which differ only in the outer film
-    (:func:`outer_film`)."""
+    ``gas_model``: a :class:`~particlebed.physics.gas_models.GasModel` or its name ("knudsen"
+    or "jump", which differ only in the outer film, :func:`outer_film`)."""
     from particlebed.network.inner import inner_eta
+    from particlebed.physics.gas_models import get_gas_model
 
     ks, kg, g = float(solid_conductivity_W_mK), float(gas_conductivity_W_mK), float(jump_distance_m)
+    model = get_gas_model(gas_model)
+    g_gap = float(model.gap_jump_distance(g))  # the thin-gap law of the inner film: g itself
     a = geometry.neck_radius_m
     neck = neck_conductance(ks, a)
     if kg <= 0.0:
@@ -339,14 +349,15 @@ def pair_conductances(
         req = geometry.equivalent_radius_m
         alpha = ks / kg
         length = req / alpha
-        c2 = (2.0 * g + geometry.gap_m) * alpha**2 / req
+        c2 = (2.0 * g_gap + geometry.gap_m) * alpha**2 / req
         s_a = a / length
         x = geometry.cutoff_radius_m / length
         eta, mean_log_rel = inner_eta(c2, s_a, x)
         reg = length**2
-        film = film_integral(kg, g, geometry.gap_m + reg / req, req, a, geometry.cutoff_radius_m)
+        gap = geometry.gap_m + reg / req
+        film = film_integral(kg, g_gap, gap, req, a, geometry.cutoff_radius_m)
         inner = eta * (neck + film)
-        outer = outer_film(kg, g, geometry, gas_model)
+        outer = outer_film(kg, g, geometry, model)
         half = inner + outer
         gas = np.maximum(half - eta * neck, 0.0)
         # effective radius of the flux distribution: ln r_e = <ln max> - (ln 4 - 3/2)
@@ -358,5 +369,5 @@ def pair_conductances(
         total = np.where(half > 0, 1.0 / (1.0 / np.where(half > 0, half, 1.0) + body), 0.0)
     matrix = np.zeros_like(total)
     if kg > 0.0 and matrix_coefficient > 0.0:
-        matrix = matrix_conductance(kg, g, geometry, matrix_coefficient)
+        matrix = matrix_conductance(kg, g, geometry, matrix_coefficient, model)
     return PairConductances(total + matrix, matrix, neck, gas, half, body)

@@ -262,10 +262,13 @@ def _reduced_system(
     return sys
 
 
-def _method(method: str, n_free: int) -> str:
+def _method(method, n_free: int) -> str:
     """The method of ``"auto"`` is ``"amg"``, the portable solve, at every size (SuperLU,
     ``"direct"``, was faster up to about 15k unknowns on a poured bed, but rounds by the CPU's
-    BLAS kernels)."""
+    BLAS kernels); a strategy object (``particlebed.numerics.solvers.LinearSolver``) is
+    called by its name."""
+    if not isinstance(method, str):
+        return str(method.name)
     return "amg" if method == "auto" else method
 
 
@@ -303,7 +306,9 @@ def solve_plates(
 ) -> PlateSolution:
     """Kirchhoff's laws on the graph with the ``low`` nodes at 0 and the ``high`` nodes at 1.
 
-    ``method``: ``"direct"`` (SuperLU), ``"amg"`` or ``"auto"`` (= amg, the portable one).
+    ``method``: ``"direct"`` (SuperLU), ``"amg"`` or ``"auto"`` (= amg, the portable one), or a
+    linear solver strategy (``particlebed.numerics.solvers.LinearSolver``, e.g.
+    ``DirectCholesky()``), called as ``method.solve(A, b, 0, CG_RTOL, hints)``.
     Only the parts of the graph (over pairs with H > 0) that join both plates are solved; the
     others carry no heat (NaN temperature, or the plate's where they touch one). ``cache``: a
     dict kept by the caller per graph and direction, holding the hierarchy that
@@ -318,7 +323,14 @@ def solve_plates(
     if "a" in sys:
         idx = sys["idx"]
         used = _method(method, idx.size)
-        if used == "direct":
+        if not isinstance(method, str):  # a strategy (particlebed.numerics.solvers)
+            from particlebed.numerics.solvers import SolveHints
+
+            b = sys["b"]
+            temp[idx], iterations = method.solve(
+                sys["a"], b, np.zeros_like(b), CG_RTOL, SolveHints("network")
+            )
+        elif used == "direct":
             from scipy.sparse.linalg import splu
 
             # symmetric mode with a minimum-degree ordering of A + A^T: 2x faster than

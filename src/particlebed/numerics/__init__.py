@@ -19,9 +19,13 @@ from particlebed.numerics.linalg import (
     norm,
     small_cholesky,
 )
+from particlebed.numerics.solvers import DirectCholesky, LinearSolver, SolveHints
 
 __all__ = [
+    "DirectCholesky",
     "EnvelopeCholesky",
+    "LinearSolver",
+    "SolveHints",
     "cholesky_factor",
     "cholesky_solve",
     "conjugate_gradients",

@@ -1,7 +1,7 @@
 """Heat conduction through a rarefied gas: the gas models of the conduction solver and the
 closed-form references they are checked against.
 
-Two gas models (``GAS_MODELS``):
+Two gas models (``GAS_MODELS``, as objects in ``physics/gas_models.py``):
 
 ``"knudsen"`` (default)
     Every gas point conducts with the Knudsen-reduced conductivity
@@ -31,24 +31,21 @@ nearly touching spheres (to leading order in h / R), and r2 - r1 between concent
 
 from math import log
 
-#: Gas models known to the conduction solver.
-GAS_MODELS = ("knudsen", "jump")
-#: The default gas model.
-DEFAULT_GAS_MODEL = "knudsen"
-#: One-line description of the choice (help text of ``--gas-model``).
-GAS_MODEL_HELP = (
-    "gas in the pores: knudsen (default; k_g / (1 + 2 g / l) with the local pore size l, right "
-    "from continuum to free-molecular flow) or jump (the paper's: bulk k_g and the Kapitza "
-    "resistance on every gas-solid interface)"
+from particlebed.physics.gas_models import (  # noqa: F401 - the registry, re-exported
+    DEFAULT_GAS_MODEL,
+    GAS_MODELS,
+    gas_model_help,
+    get_gas_model,
 )
+
+#: One-line description of the choice (help text of ``--gas-model``).
+GAS_MODEL_HELP = gas_model_help()
 
 
 def check_gas_model(name: str) -> str:
-    """Return ``name`` if it is a known gas model, else raise a one-line ParameterError."""
-    from particlebed.errors import ParameterError
-
-    if not isinstance(name, str) or name not in GAS_MODELS:
-        raise ParameterError("gas_model", name, "one of " + ", ".join(GAS_MODELS))
+    """Return ``name`` if it is a registered gas model (``physics/gas_models.py``), else raise
+    a one-line ParameterError."""
+    get_gas_model(name)
     return name
 
 

@@ -1,0 +1,187 @@
+"""The declarative schema of every options and config dataclass: fields with unit, range and
+parser (:func:`param`), checked by :func:`validate`, exported as JSON Schema
+(:func:`json_schema`).
+
+Every field of an options or config dataclass is declared with :func:`param`, which records its
+SI unit, its allowed range and the parser that turns user text (``"760torr"``, ``"25C"``) into
+SI. The same checks run whether a value comes from TOML, from a CLI option or from Python, and
+they run before any computation; their errors are one line (:class:`ParameterError`) naming the
+parameter and the allowed range. (pydantic v2 would do the same with more machinery: every unit
+field needs its own validator anyway, its errors are several lines, and it would be one more
+dependency of every part; this module is 200 lines.) The base layer: it imports only errors
+and units, so that physics, network and conduction can declare their options with it.
+"""
+
+import dataclasses
+import os
+from collections.abc import Callable
+from dataclasses import field
+from typing import Any
+
+from particlebed.errors import ParameterError, check_range
+from particlebed.units import parse_integer, parse_number
+
+
+def param(
+    default: Any,
+    unit: str = "",
+    low: float | None = None,
+    high: float | None = None,
+    *,
+    parse: Callable[[Any, str], Any] = parse_number,
+    low_inclusive: bool = True,
+    high_inclusive: bool = True,
+    doc: str = "",
+) -> Any:
+    """A config field with unit, range and parser recorded in its metadata."""
+    meta = dict(
+        unit=unit,
+        low=low,
+        high=high,
+        parse=parse,
+        low_inclusive=low_inclusive,
+        high_inclusive=high_inclusive,
+        doc=doc,
+    )
+    if isinstance(default, list | dict):
+        return field(default_factory=lambda: type(default)(default), metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+# Parsers for :func:`param` (``parse=``), shared by every config section: each takes the user's
+# value (TOML value or CLI text) and the parameter's name for the error message.
+
+
+def text(value: Any, parameter: str) -> str:
+    """A string as given (TOML numbers, booleans, arrays and tables are refused)."""
+    if isinstance(value, str | os.PathLike):
+        return str(value)
+    raise ParameterError(parameter, value, "a string (in quotes in TOML)")
+
+
+def flag(value: Any, parameter: str) -> bool:
+    """A boolean: True/False or 1/0, true/false, yes/no, on/off (any case)."""
+    if isinstance(value, bool):
+        return value
+    s = str(value).strip().lower()
+    if s in ("1", "true", "yes", "on"):
+        return True
+    if s in ("0", "false", "no", "off"):
+        return False
+    raise ParameterError(parameter, value, "true or false")
+
+
+def integer(value: Any, parameter: str) -> int:
+    """An integer (``"4500"``, ``4.5e3``; ``4.5``, ``1e999``, ``nan`` are refused)."""
+    return parse_integer(value, parameter)
+
+
+def list_of(parse: Callable[[Any, str], Any]) -> Callable[[Any, str], tuple]:
+    """A parser of a list (TOML array or comma-separated text) whose items ``parse`` reads;
+    returns a tuple, e.g. ``list_of(parse_pressure)("20torr,760torr", "pressure")``."""
+
+    def parse_list(value: Any, parameter: str) -> tuple:
+        items = value if isinstance(value, list | tuple) else str(value).split(",")
+        if not items:
+            raise ParameterError(parameter, value, "at least one value")
+        return tuple(parse(v, parameter) for v in items)
+
+    parse_list.is_list = True  # type: ignore[attr-defined]
+    return parse_list
+
+
+def _parse_text_values(obj: Any) -> None:
+    """Parse, in place, the fields given as text or as a list (``Conditions(temperature_K=
+    "500C")`` in Python, as on the CLI and in TOML) with the field's own parser; values of
+    the field's type are left as they are."""
+    for f in dataclasses.fields(obj):
+        m = f.metadata
+        value = getattr(obj, f.name)
+        if not m or value is None or m["parse"] is text:
+            continue
+        given_as_text = isinstance(value, str | list) or (
+            isinstance(value, tuple) and any(isinstance(v, str) for v in value)
+        )
+        if given_as_text:
+            object.__setattr__(obj, f.name, m["parse"](value, f.name))
+
+
+def validate(obj: Any) -> None:
+    """Parse the fields given as text (units accepted, :func:`_parse_text_values`), then check
+    every numeric field (or every element of a tuple field) against its range."""
+    _parse_text_values(obj)
+    for f in dataclasses.fields(obj):
+        m = f.metadata
+        if not m or (m["low"] is None and m["high"] is None):
+            continue
+        value = getattr(obj, f.name)
+        if value is None:
+            continue
+        unit = f" {m['unit']}" if m["unit"] else ""
+        for v in value if isinstance(value, tuple) else (value,):
+            check_range(
+                f.name,
+                v,
+                m["low"],
+                m["high"],
+                low_inclusive=m["low_inclusive"],
+                high_inclusive=m["high_inclusive"],
+                unit=unit,
+            )
+
+
+def _json_type(f: dataclasses.Field) -> dict:
+    """The JSON Schema type of a field, from its default and its parser (a number field also
+    takes text with units, e.g. "760torr")."""
+    m = f.metadata
+    default = f.default if f.default is not dataclasses.MISSING else None
+    parse = m.get("parse", parse_number)
+    if parse is text:
+        return {"type": "string"}
+    if parse is flag:
+        return {"type": ["boolean", "string"]}
+    if isinstance(default, tuple) or getattr(parse, "is_list", False):
+        return {"type": ["array", "string"], "items": {"type": ["number", "string"]}}
+    if parse is integer:
+        return {"type": ["integer", "string"]}
+    return {"type": ["number", "string"]}
+
+
+def json_schema(cls: type, title: str = "") -> dict:
+    """JSON Schema (draft 2020-12) of the :func:`param` fields of dataclass ``cls``: type,
+    default, unit and range of each (``x-unit``; text with units is accepted beside numbers)."""
+    props = {}
+    for f in dataclasses.fields(cls):
+        m = f.metadata
+        if not m:
+            continue
+        entry = _json_type(f)
+        default = f.default if f.default is not dataclasses.MISSING else None
+        if f.default_factory is not dataclasses.MISSING:  # type: ignore[misc]
+            default = f.default_factory()  # type: ignore[misc]
+        if default is not None:
+            entry["default"] = list(default) if isinstance(default, tuple) else default
+        if m.get("unit"):
+            entry["x-unit"] = m["unit"]
+        # bounds in SI units: they apply to bare numbers (text with units is checked when read)
+        target = entry["items"] if "items" in entry else entry
+        for key, bound, inclusive in (
+            ("minimum", m.get("low"), m.get("low_inclusive", True)),
+            ("maximum", m.get("high"), m.get("high_inclusive", True)),
+        ):
+            if bound is not None:
+                target[key if inclusive else "exclusive" + key.capitalize()] = bound
+        doc = m.get("doc") or ""
+        entry["description"] = (doc + (f" [{m['unit']}]" if m.get("unit") else "")).strip()
+        props[f.name] = entry
+    return {
+        "title": title or cls.__name__,
+        "type": "object",
+        "properties": props,
+        "additionalProperties": False,
+    }
+
+
+def field_names(cls: type) -> tuple[str, ...]:
+    """The names of the :func:`param` fields of ``cls``."""
+    return tuple(f.name for f in dataclasses.fields(cls) if f.metadata)
