@@ -13,6 +13,7 @@ coefficient").
 import argparse
 from dataclasses import replace
 
+from particlebed.conduction import ConditionGrid
 from particlebed.conduction.geometry import lattice_cube
 from particlebed.conduction.mesh import RESOLUTIONS, build_mesh
 from particlebed.conduction.study import cube_conductivity
@@ -35,9 +36,8 @@ def main() -> None:
     press = (20 * TORR, 760 * TORR)
     k = {}
     for m in MASSES:
-        res, _ = cube_conductivity(
-            geom, replace(base, molar_mass_kg_mol=m), "N2", temps, press, mesh=mesh
-        )
+        material = replace(base, molar_mass_kg_mol=m)
+        res, _ = cube_conductivity(geom, material, ConditionGrid(temps, press), mesh=mesh)
         k[m] = {(c.temperature_K, c.pressure_Pa): c.k_sg_W_mK for c in res.cases}
     print(
         "| T0 (C) | P (Torr) | alpha 60.08 / 20.03 / 16.00 | g (nm) 60.08 / 20.03 / 16.00 |", end=""

@@ -13,6 +13,7 @@ import argparse
 
 import numpy as np
 
+from particlebed.conduction import ConditionGrid, CubeOptions
 from particlebed.conduction.geometry import cube_from_packing, lattice_cube
 from particlebed.conduction.mesh import RESOLUTIONS
 from particlebed.conduction.study import cube_conductivity
@@ -55,9 +56,8 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|---|")
     for shift, g in geoms:
         for name in args.resolutions:
-            r, _ = cube_conductivity(
-                g, mat, "N2", (300.15,), (760 * TORR, 20 * TORR), RESOLUTIONS[name]
-            )
+            grid = ConditionGrid((300.15,), (760 * TORR, 20 * TORR))
+            r, _ = cube_conductivity(g, mat, grid, CubeOptions(resolution=RESOLUTIONS[name]))
             c760 = [c for c in r.cases if c.pressure_Pa > 1e5][0]
             c20 = [c for c in r.cases if c.pressure_Pa < 1e4][0]
             print(

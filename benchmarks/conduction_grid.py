@@ -21,6 +21,7 @@ import time
 
 import numpy as np
 
+from particlebed.conduction import ConditionGrid, CubeOptions
 from particlebed.conduction.geometry import cube_from_packing, lattice_cube
 from particlebed.conduction.linear_solvers import AmgConjugateGradients
 from particlebed.conduction.mesh import RESOLUTIONS, build_mesh
@@ -77,7 +78,8 @@ def main() -> None:
             preconditioner=prec, reuse_within=reuse, blas_threads=blas or None
         )
         t0 = time.perf_counter()
-        res, _ = cube_conductivity(geom, mat, "N2", temps, press, mesh=mesh, rtol=rtol)
+        grid = ConditionGrid(temps, press)
+        res, _ = cube_conductivity(geom, mat, grid, CubeOptions(rtol=rtol), mesh=mesh)
         wall = time.perf_counter() - t0
         k = np.array([c.k_sg_W_mK for c in res.cases])
         its = [c.iterations for c in res.cases]

@@ -21,6 +21,7 @@ from dataclasses import fields, replace
 
 import numpy as np
 
+from particlebed.conduction import ConditionGrid, CubeOptions
 from particlebed.conduction.geometry import cube_from_packing, lattice_cube
 from particlebed.conduction.mesh import RESOLUTIONS, MeshResolution
 from particlebed.conduction.study import cube_conductivity
@@ -92,7 +93,8 @@ def main() -> None:
     for spec in args.runs:
         label, res = resolution_of(spec)
         t0 = time.perf_counter()
-        r, _ = cube_conductivity(geom, mat, "N2", conditions=conds, resolution=res)
+        grid = ConditionGrid(points=conds)
+        r, _ = cube_conductivity(geom, mat, grid, CubeOptions(resolution=res))
         wall = time.perf_counter() - t0
         for (tc, p), c in zip(GRIDS[args.grid], r.cases, strict=True):
             print(

@@ -40,6 +40,7 @@ def cube() -> dict:
     import gmsh
     import numba
 
+    from particlebed.conduction import ConditionGrid
     from particlebed.conduction.geometry import lattice_cube
     from particlebed.conduction.mesh import RESOLUTIONS, build_mesh
     from particlebed.conduction.study import cube_conductivity
@@ -51,7 +52,8 @@ def cube() -> dict:
     k = {}
     for threads in (1, 2):
         numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
-        result, _ = cube_conductivity(geom, mat, "N2", (300.15, 800.0), (2666.0,), mesh=mesh)
+        grid = ConditionGrid((300.15, 800.0), (2666.0,))
+        result, _ = cube_conductivity(geom, mat, grid, mesh=mesh)
         k[threads] = [float.hex(v) for c in result.cases for v in (c.k_sg_W_mK, c.k_s_W_mK)]
     return {
         "gmsh": gmsh.__version__,

@@ -54,14 +54,15 @@ def grid_bed() -> Packing:
     return Packing(x, np.full(len(x), D / 2), (7 * D, 7 * D, 12 * D))
 
 
-def stub_pour_and_mesh(monkeypatch, bulk_packing_density: float) -> None:
-    """run_study without a pour or a mesh: the pour writes :func:`grid_bed` (with this bulk
-    density in its summary), every 'mesh' has 7 elements and is stored as a marker file."""
-    import particlebed.conduction.mesh as mesh_module
-    import particlebed.conduction.mesh_store as mesh_cache
-    import particlebed.study as st
+def stub_services(bulk_packing_density: float, solver, network=None):
+    """The :class:`~particlebed.study.StudyServices` of a run without a pour or a mesh: the
+    pour writes :func:`grid_bed` (with this bulk density in its summary), every 'mesh' has 7
+    elements and is stored as a marker file, every cube is solved by ``solver`` (the signature
+    of ``cube_conductivity``), the network by ``network`` (None: the real one)."""
+    from particlebed.conduction.pipeline import CubePipeline
     from particlebed.io.atomic import write_json
     from particlebed.io.packing import write_csv
+    from particlebed.study import StudyServices
 
     def pour(dem_config, out, material=None, progress=None, announce=None, note=None):
         folder = out / f"packing_330um_s{dem_config.seed}"
@@ -72,9 +73,10 @@ def stub_pour_and_mesh(monkeypatch, bulk_packing_density: float) -> None:
             write_json(folder / "summary.json", {**density, "coordination_number": 5.0})
         return folder
 
-    monkeypatch.setattr(st, "ensure_packing", pour)
-    monkeypatch.setattr(
-        mesh_module, "build_mesh", lambda geom, res, **_: types.SimpleNamespace(n_elements=7)
+    cube = CubePipeline(
+        mesher=lambda geom, res, **_: types.SimpleNamespace(n_elements=7),
+        load_mesh=lambda path, key: None,
+        save_mesh=lambda mesh, path, key: path.write_text(key),
+        solver=solver,
     )
-    monkeypatch.setattr(mesh_cache, "save_mesh", lambda mesh, path, key: path.write_text(key))
-    monkeypatch.setattr(mesh_cache, "load_mesh", lambda path, key: None)
+    return StudyServices(pour=pour, cube=cube, network=network)

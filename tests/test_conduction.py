@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from particlebed.cli.main import main
+from particlebed.conduction import ConditionGrid, CubeOptions
 from particlebed.conduction.geometry import lattice_cube, set_necks
 from particlebed.conduction.mesh import MeshResolution, build_layered_mesh, build_mesh
 from particlebed.conduction.solver import ConductionProblem
@@ -130,7 +131,8 @@ def test_cases_count_the_solid_only_solve_once():
     mesh = build_mesh(geom, coarse)
     conds = [(300.15, 101325.0), (600.15, 2666.0)]
     # the jump model, whose solves are repeated by hand below
-    res, _ = cube_conductivity(geom, mat, "N2", mesh=mesh, conditions=conds, gas_model="jump")
+    jump = CubeOptions(gas_model="jump")
+    res, _ = cube_conductivity(geom, mat, ConditionGrid(points=conds), jump, mesh=mesh)
     p = ConductionProblem(mesh)
     its = [p.solve(1.0, 0.0, None, key="vacuum").iterations]
     for T, P in conds:

@@ -55,30 +55,53 @@ def test_bad_lattice_specs_are_refused(kwargs, parameter):
         LatticeSpec(**kwargs)
 
 
-def test_conditions_are_checked_before_any_meshing(monkeypatch):
-    import particlebed.conduction.study as study
+def test_conditions_are_checked_before_any_meshing():
+    from particlebed.conduction import ConditionGrid, CubeOptions, CubePipeline
 
     def no_meshing(*args, **kwargs):
         raise AssertionError("meshed before the conditions were checked")
 
-    monkeypatch.setattr(study, "build_mesh", no_meshing)
+    fake = CubePipeline(mesher=no_meshing)
     spec = LatticeSpec("sc", 330e-6, cells=1)
-    for kwargs, parameter in (
-        ({"pressures_Pa": -5.0}, "pressure"),
-        ({"temperatures_K": (300.0, 5000.0)}, "temperature"),
-        ({"gas": "xenon"}, "gas"),
-        ({"resolution": "coarse"}, "resolution"),
-        ({"k_s_W_mK": 1.0}, "ks/kg"),
+    for grid, options, parameter in (
+        ({"pressures_Pa": -5.0}, {}, "pressure"),
+        ({"temperatures_K": (300.0, 5000.0)}, {}, "temperature"),
+        ({"gas": "xenon"}, {}, "gas"),
+        ({}, {"resolution": "coarse"}, "resolution"),
+        ({}, {"k_s_W_mK": 1.0}, "ks/kg"),
+        ({}, {"gas_model": "slip"}, "gas_model"),
+        ({}, {"solver": "gauss"}, "solver"),
+        ({"temperatures_K": 3000.0}, {}, "temperature"),  # the material's range
     ):
         with pytest.raises(ParameterError, match=parameter):
-            conductivity(spec, **kwargs)
+            conductivity(spec, ConditionGrid(**grid), CubeOptions(**options), pipeline=fake)
+
+
+def test_the_keyword_form_of_the_previous_release_still_works():
+    """conductivity(source, material, gas, T, P, edge_D=..., ...) as before, with a warning,
+    and the same numbers as the options objects."""
+    from particlebed.conduction import ConditionGrid, CubeOptions
+
+    spec = LatticeSpec("sc", 330e-6, cells=1)
+    new = conductivity(
+        spec, ConditionGrid(300.15, 2666.4, gas="He"), CubeOptions(resolution="quick"), "silica"
+    )
+    with pytest.warns(DeprecationWarning, match="gas, pressures_Pa, resolution"):
+        old = conductivity(spec, "silica", "He", 300.15, 2666.4, resolution="quick")
+    assert old.cases == [
+        type(c)(**{**c.__dict__, "solve_time_s": o.solve_time_s})
+        for c, o in zip(new.cases, old.cases, strict=True)
+    ]
 
 
 def test_verification_mode_on_a_dilute_sc_cell():
+    from particlebed.conduction import CubeOptions
+
     f = np.pi / 6 / 1.5**3
     spec = LatticeSpec("sc", 1e-3, cells=1, volume_fraction=f)
-    r = conductivity(spec, k_s_W_mK=10.0, k_g_W_mK=1.0, resolution="quick")
+    fixed = CubeOptions(k_s_W_mK=10.0, k_g_W_mK=1.0, resolution="quick")
+    r = conductivity(spec, options=fixed)
     assert isinstance(r, ConductivityResult) and r.structure == "sc" and len(r.cases) == 1
     assert r.to_dict()["k_sg_W_mK"] == pytest.approx(rayleigh_simple_cubic(f, 10, 1), rel=0.03)
-    s = solve_cube(spec, k_s_W_mK=10.0, k_g_W_mK=1.0, resolution="quick")
+    s = solve_cube(spec, options=fixed)
     assert s.geometry.structure == "sc" and s.problem.last_temperature is not None

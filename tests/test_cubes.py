@@ -3,6 +3,8 @@ sample standard deviation (conduction.geometry.cube_centres, conduction.conducti
 `particlebed conductivity/run/reproduce --cubes`)."""
 
 import json
+import types
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -14,7 +16,7 @@ from particlebed.errors import ParameterError
 from particlebed.physics.solid import silica
 from particlebed.structure import Packing
 from particlebed.structure.analysis import free_surface_height
-from study_stubs import TINY_STUDY, D, grid_bed, stub_pour_and_mesh
+from study_stubs import TINY_STUDY, D, grid_bed, stub_services
 
 
 def _bed(nx=6, ny=6, nz=9, spacing=1.0, box_z=12.0, jitter=0.0) -> Packing:
@@ -80,29 +82,31 @@ def test_one_cube_is_the_central_cube_to_the_last_bit():
         np.testing.assert_array_equal(getattr(placed, name), getattr(default, name))
 
 
-def test_too_many_cubes_and_lattices_are_refused_before_meshing(monkeypatch):
-    import particlebed.conduction.study as study
+def _no_meshing(*args, **kwargs):
+    raise AssertionError("meshed before the cubes were checked")
 
-    def no_meshing(*args, **kwargs):
-        raise AssertionError("meshed before the cubes were checked")
 
-    monkeypatch.setattr(study, "build_mesh", no_meshing)
+def test_too_many_cubes_and_lattices_are_refused_before_meshing(recwarn):
+    """(In the keyword form of the previous release: it still works, with a warning.)"""
+    from particlebed.conduction import CubePipeline
+
+    fake = {"pipeline": CubePipeline(mesher=_no_meshing)}
     bed = _bed()  # 1 x 1 x 3 cubes of 1.2 D
     with pytest.raises(
         ParameterError, match=r"cubes: invalid value 4; allowed: an integer from 1 to 3 "
     ):
-        conductivity(bed, edge_D=1.2, cubes=4, resolution="quick")
+        conductivity(bed, edge_D=1.2, cubes=4, resolution="quick", **fake)
     with pytest.raises(ParameterError, match="cubes.*lattice"):
-        conductivity(LatticeSpec("sc", D), cubes=2)
+        conductivity(LatticeSpec("sc", D), cubes=2, **fake)
     with pytest.raises(ParameterError, match="cubes"):
-        conductivity(bed, edge_D=1.2, cubes=0)
+        conductivity(bed, edge_D=1.2, cubes=0, **fake)
     with pytest.raises(ParameterError, match="centre"):
-        conductivity(bed, edge_D=1.2, cubes=2, centre_m=(1e-3, 1e-3, 1e-3))
+        conductivity(bed, edge_D=1.2, cubes=2, centre_m=(1e-3, 1e-3, 1e-3), **fake)
     with pytest.raises(ParameterError, match="cube"):
         cube_centres(bed, 3.0, 1)  # not even one fits
 
 
-def _fake_solve(geom, material, gas, temps=(), press=(), resolution=None, conditions=None, **kw):
+def _fake_solve(geom, material, conditions, options, **kw):
     """A stand-in for cube_conductivity: k from the cube's place and necks, no mesh."""
     from particlebed.conduction import ConductivityCase
 
@@ -110,23 +114,26 @@ def _fake_solve(geom, material, gas, temps=(), press=(), resolution=None, condit
     k_s = 0.001 * len(geom.contacts) + 1e-3 * (x + 2 * y + 4 * z)
     cases = [
         ConductivityCase(T, P, k_s + 1e-6 * P, k_s, 1e-6 * P, 1.0, 0.02, None, 0.0, 1, 0.0)
-        for T, P in conditions or [(T, P) for T in temps for P in press]
+        for T, P in conditions.conditions
     ]
     n = len(geom.radii_D)
     args = ("packing", geom.diameter_m, geom.edge_m, 0.5, n, len(geom.contacts), 0.0, 0.0)
     return ConductivityResult(*args, n_elements=100 * n, n_nodes=n, cases=cases), None
 
 
-def test_several_cubes_are_their_mean_and_spread(monkeypatch):
+def test_several_cubes_are_their_mean_and_spread():
     """conductivity(cubes=N) solves each cube on its own: the statistics are the mean and the
     sample standard deviation of the cubes' own values; cubes=1 is the plain result."""
     import particlebed.conduction.api as api
+    from particlebed.conduction import ConditionGrid, CubeOptions, CubePipeline
 
-    monkeypatch.setattr(api, "cube_conductivity", _fake_solve)
+    fake = CubePipeline(mesher=lambda geom, res, **_: types.SimpleNamespace(n_elements=1))
+    fake = replace(fake, solver=_fake_solve)
     bed = _bed(jitter=0.02)
-    one = conductivity(bed, edge_D=1.2, cubes=1, pressures_Pa=(2666.4, 101325.0))
+    grid = ConditionGrid(pressures_Pa=(2666.4, 101325.0))
+    one = conductivity(bed, grid, CubeOptions(edge_D=1.2), pipeline=fake)
     assert isinstance(one, ConductivityResult)
-    res = conductivity(bed, edge_D=1.2, cubes=3, pressures_Pa=(2666.4, 101325.0))
+    res = conductivity(bed, grid, CubeOptions(edge_D=1.2, cubes=3), pipeline=fake)
     assert isinstance(res, CubesResult) and res.n_cubes == 3 and len(res.statistics) == 2
     assert res.cubes[0].cases == one.cases  # an odd grid: its first cube is the central one
     for i, st in enumerate(res.statistics):
@@ -163,27 +170,26 @@ def test_conductivity_cli_prints_each_cube_and_the_mean(coarse, tmp_path, capsys
 
 # ---------------------------------------------------------------- run / reproduce --cubes
 @pytest.fixture
-def stubbed(monkeypatch):
+def stubbed():
     """run_study without a pour or a mesh: the bed is :func:`study_stubs.grid_bed` (room for
     2 x 2 x 3 cubes of 1.2 D: the middle lies between cubes), every 'mesh' a marker file and
     every solve :func:`_fake_solve`. Returns the list of solved cubes' origins (D), one entry
     per solve."""
     import types
 
-    import particlebed.conduction.study as conduction_study
+    from particlebed.study import use_services
 
     solved = []
 
-    def solve(geom, material, gas, mesh=None, conditions=(), on_case=None, **kwargs):
+    def solve(geom, material, conditions, options, mesh=None, on_case=None, **kwargs):
         solved.append(tuple(np.round(np.array(geom.cube_origin_m) / geom.diameter_m, 6)))
-        result, _ = _fake_solve(geom, material, gas, conditions=conditions)
+        result, _ = _fake_solve(geom, material, conditions, options)
         for c in result.cases:
             on_case(c)
         return types.SimpleNamespace(timings_s={"solves": 0.0}, to_dict=result.to_dict), None
 
-    stub_pour_and_mesh(monkeypatch, bulk_packing_density=0.55)
-    monkeypatch.setattr(conduction_study, "cube_conductivity", solve)
-    return solved
+    with use_services(stub_services(0.55, solve)):
+        yield solved
 
 
 def _case(out, cube: int) -> dict:

@@ -13,6 +13,7 @@ import pytest
 def test_same_cube_gives_the_same_mesh_and_bit_identical_k():
     """Meshed twice, one SC cell has the same elements and the same k to the last bit (with
     gmsh on two threads the element count changed from run to run)."""
+    from particlebed.conduction import ConditionGrid
     from particlebed.conduction.geometry import lattice_cube
     from particlebed.conduction.mesh import RESOLUTIONS, build_mesh
     from particlebed.conduction.study import cube_conductivity
@@ -26,7 +27,7 @@ def test_same_cube_gives_the_same_mesh_and_bit_identical_k():
     assert np.array_equal(meshes[0].tets, meshes[1].tets)
     assert np.array_equal(meshes[0].points, meshes[1].points)
     k = [
-        cube_conductivity(geom, mat, "N2", (300.15,), (101325.0,), mesh=m)[0].cases[0]
+        cube_conductivity(geom, mat, ConditionGrid((300.15,), (101325.0,)), mesh=m)[0].cases[0]
         for m in meshes
     ]
     assert k[0].k_sg_W_mK == k[1].k_sg_W_mK and k[0].k_s_W_mK == k[1].k_s_W_mK
@@ -219,11 +220,12 @@ def test_split_cube_in_one_or_two_processes_gives_the_same_conforming_mesh(monke
     assert volume(one) == pytest.approx(volume(whole), rel=1e-4)
     assert one.n_links == whole.n_links > 0
     # and k differs by what another mesh of the same resolution gives (0.08 % / 0.002 % here)
+    from particlebed.conduction import ConditionGrid
     from particlebed.conduction.study import cube_conductivity
     from particlebed.physics.solid import silica
 
     k = [
-        cube_conductivity(geom, silica(), "N2", (300.15,), (101325.0,), mesh=m)[0].cases[0]
+        cube_conductivity(geom, silica(), ConditionGrid((300.15,), (101325.0,)), mesh=m)[0].cases[0]
         for m in (one, whole)
     ]
     assert k[0].k_sg_W_mK == pytest.approx(k[1].k_sg_W_mK, rel=5e-3)

@@ -89,44 +89,42 @@ def test_rerun_resumes_from_case_files(study):
     assert not list(out.glob("mesh_*.npz"))  # the mesh cache goes once its cases are written
 
 
-def test_killed_solves_resume_without_meshing_again(tmp_path, monkeypatch):
+def test_killed_solves_resume_without_meshing_again(tmp_path):
     """A run killed between two conditions keeps the cases solved so far and its mesh; the
     rerun solves only the rest, on the saved mesh, and gives the numbers of a run that was
     never killed, to the last bit (each solve starts from the same state: with the initial
     guess from earlier solutions the resumed k_sg differed by 3.7e-7)."""
-    import particlebed.conduction.mesh as mesh_module
-    from particlebed.conduction.solver import ConductionProblem
-    from particlebed.study import load_study, run_study
+    from particlebed.conduction import CubePipeline, cube_conductivity
+    from particlebed.study import StudyServices, load_study, run_study
 
     cfg = tmp_path / "sc.toml"
     cfg.write_text(CONFIG.replace('["dem", "sc"]', '["sc"]').replace('["27C"]', '["27C", "300C"]'))
     study, dem = load_study(cfg)
-    solve = ConductionProblem.solve
-    calls = []
 
-    def dies_on_third(self, *a, **k):
-        calls.append(1)
-        if len(calls) == 3:  # vacuum, 27 C / 20 Torr, then killed
-            raise KeyboardInterrupt
-        return solve(self, *a, **k)
+    def killed_after_first(geometry, material, conditions, options, on_case=None, **run):
+        def written_then_killed(case):
+            on_case(case)
+            raise KeyboardInterrupt  # 27 C / 20 Torr on disk, the run killed
 
-    monkeypatch.setattr(ConductionProblem, "solve", dies_on_third)
+        return cube_conductivity(
+            geometry, material, conditions, options, on_case=written_then_killed, **run
+        )
+
+    dying = StudyServices(cube=CubePipeline(solver=killed_after_first))
     with pytest.raises(KeyboardInterrupt):
-        run_study(study, dem, tmp_path / "out")
+        run_study(study, dem, tmp_path / "out", services=dying)
     (first,) = (tmp_path / "out" / "cases").glob("*.json")
     written = first.stat().st_mtime_ns
     assert len(list((tmp_path / "out").glob("mesh_*.npz"))) == 1
-    monkeypatch.setattr(ConductionProblem, "solve", solve)
 
     def no_meshing(*a, **k):
         raise AssertionError("meshed again")
 
-    monkeypatch.setattr(mesh_module, "build_mesh", no_meshing)
-    res = run_study(study, dem, tmp_path / "out")
+    resumed = StudyServices(cube=CubePipeline(mesher=no_meshing))
+    res = run_study(study, dem, tmp_path / "out", services=resumed)
     assert len(res.rows) == 6  # 2 T x 2 P + 2 vacuum rows
     assert first.stat().st_mtime_ns == written  # the solved condition is not solved again
     assert not list((tmp_path / "out").glob("mesh_*.npz"))
-    monkeypatch.undo()
     whole = run_study(study, dem, tmp_path / "uninterrupted")
     columns = ("temperature_K", "pressure_Pa", "k_sg_W_mK", "k_s_W_mK", "k_g_W_mK")
     assert [[r[c] for c in columns] for r in res.rows] == [

@@ -11,25 +11,25 @@ import pytest
 
 from particlebed.cli.main import main
 from particlebed.errors import ParameterError
-from study_stubs import TINY_STUDY, D, stub_pour_and_mesh
+from study_stubs import TINY_STUDY, D, stub_services
 
 
 @pytest.fixture
-def stubbed(monkeypatch):
+def stubbed():
     """run_study without a pour or a mesh (the bed is :func:`study_stubs.grid_bed`, every
     solve a stand-in); the network is real but counted. Returns the log: ("fem", structure)
     per FEM cube solved, ("network", n conditions) per network call."""
-    import particlebed.conduction.study as conduction_study
     import particlebed.network
     from particlebed.conduction import ConductivityCase, ConductivityResult
+    from particlebed.study import use_services
 
     log = []
 
-    def solve(geom, material, gas, mesh=None, conditions=(), on_case=None, **kwargs):
+    def solve(geom, material, conditions, options, mesh=None, on_case=None, **kwargs):
         log.append(("fem", "dem" if geom.structure == "packing" else geom.structure))
         cases = [
             ConductivityCase(T, P, 0.01 + 1e-6 * P, 0.01, 1e-6 * P, 1.0, 0.02, None, 0.0, 1, 0.0)
-            for T, P in conditions
+            for T, P in conditions.conditions
         ]
         for c in cases:
             on_case(c)
@@ -40,14 +40,12 @@ def stubbed(monkeypatch):
 
     network = particlebed.network.network_conductivity
 
-    def counted(packing, *args, **kwargs):
-        log.append(("network", len(args[2]) * len(args[3])))
-        return network(packing, *args, **kwargs)
+    def counted(packing, conditions, *args, **kwargs):
+        log.append(("network", len(conditions.conditions)))
+        return network(packing, conditions, *args, **kwargs)
 
-    stub_pour_and_mesh(monkeypatch, bulk_packing_density=0.52)
-    monkeypatch.setattr(conduction_study, "cube_conductivity", solve)
-    monkeypatch.setattr(particlebed.network, "network_conductivity", counted)
-    return log
+    with use_services(stub_services(0.52, solve, network=counted)):
+        yield log
 
 
 def _run(tmp_path, capsys, *options, config=TINY_STUDY) -> tuple[dict, str]:

@@ -700,17 +700,22 @@ def no_long_work(monkeypatch):
     import particlebed.calibrate
     import particlebed.conduction.api
     import particlebed.conduction.mesh
+    import particlebed.conduction.pipeline
     import particlebed.conduction.study
     import particlebed.dem.engine
     import particlebed.network
     import particlebed.reproduce
 
     monkeypatch.setattr(particlebed.dem.engine.PourSimulation, "run", stop)
+    stopping = particlebed.conduction.pipeline.CubePipeline(mesher=stop, solver=stop)
+    for mod, name, value in [
+        (particlebed.conduction.pipeline, "DEFAULT_PIPELINE", stopping),
+        (particlebed.conduction.api, "plain_conductivity", stop),
+    ]:
+        monkeypatch.setattr(mod, name, value)
     for mod, name in [
         (particlebed.conduction.mesh, "build_mesh"),
         (particlebed.conduction.study, "build_mesh"),
-        (particlebed.conduction.api, "cube_conductivity"),
-        (particlebed.conduction.api, "plain_conductivity"),
         (particlebed.calibrate, "calibrate_cohesion"),
         (particlebed.calibrate, "calibrate_cohesion_sizes"),
         (particlebed.reproduce, "reproduce"),

@@ -185,3 +185,62 @@ def json_schema(cls: type, title: str = "") -> dict:
 def field_names(cls: type) -> tuple[str, ...]:
     """The names of the :func:`param` fields of ``cls``."""
     return tuple(f.name for f in dataclasses.fields(cls) if f.metadata)
+
+
+#: The old keyword arguments of a grid of conditions (before ``ConditionGrid``).
+GRID_KEYWORDS = ("gas", "temperatures_K", "pressures_Pa")
+
+
+def legacy_arguments(
+    function: str, given: tuple, kwargs: dict, classes: tuple[type, type], positional: tuple
+) -> tuple:
+    """(grid, options, material, other keyword arguments) of a function whose documented form
+    is ``f(source, conditions, options, material, **run_control)`` (``given``: those three
+    and any further positional arguments; ``classes``: the grid's and the options' classes),
+    also called in the keyword form of the previous release: positional ``positional`` (e.g.
+    material, gas, temperatures, pressures) and the grid's and the options' fields as keyword
+    arguments. That form still works for one release (until 0.3), with a DeprecationWarning
+    naming what was passed the old way."""
+    import warnings
+    from dataclasses import replace
+
+    grid_cls, options_cls = classes
+    conditions, options, material = given[:3]
+    old: dict = {}
+    if any(isinstance(v, str) for v in given[:1]) or len(given) > 3 or _is_material(conditions):
+        if sum(v is not None for v in given) > len(positional):
+            raise TypeError(f"{function}() takes its old arguments as {', '.join(positional)}")
+        old.update({k: v for k, v in zip(positional, given, strict=False) if v is not None})
+        conditions = options = material = None
+    if conditions is not None and not isinstance(conditions, grid_cls):
+        old["points"] = conditions  # the (T, P) pairs of the old ``conditions=``
+        conditions = None
+    if options is not None and not isinstance(options, options_cls):
+        raise ParameterError("options", type(options).__name__, f"a {options_cls.__name__}")
+    option_names = [f.name for f in dataclasses.fields(options_cls)]
+    for name in (*option_names, *GRID_KEYWORDS, "material"):
+        if name in kwargs:
+            old[name] = kwargs.pop(name)
+    if "material" in old:
+        material = old.pop("material")
+    grid = {k: old.pop(k) for k in (*GRID_KEYWORDS, "points") if k in old}
+    if old or grid:
+        shown = ", ".join(sorted([*old, *grid]))
+        warnings.warn(
+            f"{function}({shown}=...) is deprecated (until 0.3): pass a {grid_cls.__name__} "
+            f"and a {options_cls.__name__}",
+            DeprecationWarning,
+            stacklevel=4,
+        )
+    conditions = conditions or grid_cls()
+    if grid:
+        conditions = replace(conditions, **grid)
+    options = options or options_cls()
+    if old:
+        options = replace(options, **old)
+    return conditions, options, "silica" if material is None else material, kwargs
+
+
+def _is_material(value) -> bool:
+    """A material given where the grid goes: the old positional order."""
+    return type(value).__name__ == "SolidMaterial"

@@ -28,6 +28,9 @@ the run says so (``StudyResult.reused`` and stderr). The folder is locked for th
 
 import sys
 import time
+from collections.abc import Callable
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
@@ -139,6 +142,26 @@ class StudyConfig:
                     f"opaque for solid {self.solid!r} (the "
                     "translucent model has optical constants for silica only)",
                 )
+
+    def cube_options(self):
+        """The :class:`~particlebed.conduction.options.CubeOptions` of every cube of the study
+        (edge, resolution, contacts, gas model, vacuum route; the centre and the cubes are
+        placed by the study)."""
+        from particlebed.conduction.options import CubeOptions
+
+        return CubeOptions(
+            edge_D=self.edge_D,
+            resolution=self.resolution,
+            contacts=self.contacts,
+            gas_model=self.gas_model,
+            vacuum=self.vacuum,
+        )
+
+    def condition_grid(self):
+        """The :class:`~particlebed.physics.conditions.ConditionGrid` of the study."""
+        from particlebed.physics.conditions import ConditionGrid
+
+        return ConditionGrid(self.temperatures_K, self.pressures_Pa, self.gas)
 
     @property
     def fem_structures(self) -> tuple[str, ...]:
@@ -403,6 +426,50 @@ def _cube_suffix(cube: int) -> str:
     return f"_c{cube}" if cube else ""
 
 
+@dataclass(frozen=True)
+class StudyServices:
+    """What a study calls for its beds, each replaceable (tests pass fakes; a user another
+    mesher): ``pour`` (the signature of :func:`ensure_packing`), ``cube`` (a
+    :class:`~particlebed.conduction.pipeline.CubePipeline`: mesher, mesh store, solver) and
+    ``network`` (the signature of :func:`particlebed.network.network_conductivity`). None
+    stands for the default of each."""
+
+    pour: Callable | None = None
+    cube: object = None
+    network: Callable | None = None
+
+    def __post_init__(self) -> None:
+        from particlebed.conduction.pipeline import DEFAULT_PIPELINE
+
+        if self.pour is None:
+            object.__setattr__(self, "pour", ensure_packing)
+        if self.cube is None:
+            object.__setattr__(self, "cube", DEFAULT_PIPELINE)
+        if self.network is None:
+            from particlebed.network import network_conductivity
+
+            object.__setattr__(self, "network", network_conductivity)
+
+
+_SERVICES: ContextVar["StudyServices | None"] = ContextVar("study_services", default=None)
+
+
+def current_services() -> StudyServices:
+    """The services of :func:`use_services` in this context, else the defaults."""
+    return _SERVICES.get() or StudyServices()
+
+
+@contextmanager
+def use_services(services: StudyServices):
+    """Within the block, every study that is given no ``services`` (the ``run`` command's
+    too) uses these: ``with use_services(StudyServices(cube=fake)): main(["run", ...])``."""
+    token = _SERVICES.set(services)
+    try:
+        yield services
+    finally:
+        _SERVICES.reset(token)
+
+
 def run_study(
     study: StudyConfig,
     dem_config,
@@ -410,28 +477,26 @@ def run_study(
     progress: bool | None = None,
     packing_progress: bool | None = None,
     lock: bool = True,
+    services: "StudyServices | None" = None,
 ) -> StudyResult:
     """Run every structure of ``study`` over its (T, P) grid; see module docstring. With
     ``lock`` (default) ``out_dir`` is locked for the run; False when the caller holds the lock
-    (reproduce's tasks share it)."""
+    (reproduce's tasks share it). ``services``: the pour, the cube pipeline and the network
+    (:class:`StudyServices`; default :func:`current_services`)."""
     if not lock:
-        return _run_study(study, dem_config, out_dir, progress, packing_progress)
+        return _run_study(study, dem_config, out_dir, progress, packing_progress, services)
     from particlebed.io.lock import folder_lock
 
     with folder_lock(out_dir):
-        return _run_study(study, dem_config, out_dir, progress, packing_progress)
+        return _run_study(study, dem_config, out_dir, progress, packing_progress, services)
 
 
-def _run_study(study, dem_config, out_dir, progress, packing_progress) -> StudyResult:
+def _run_study(study, dem_config, out_dir, progress, packing_progress, services) -> StudyResult:
     from tqdm.auto import tqdm
 
     from particlebed.conduction.geometry import cube_centres, cube_from_packing, lattice_cube
-    from particlebed.conduction.mesh import RESOLUTIONS, build_mesh
-    from particlebed.conduction.mesh_store import load_mesh, save_mesh
-    from particlebed.conduction.study import cube_conductivity
     from particlebed.io.packing import read_csv
     from particlebed.physics.gas import gas_interface
-    from particlebed.physics.gas import preload as gas_preload
     from particlebed.physics.solid import load_material
     from particlebed.provenance import provenance
 
@@ -449,7 +514,11 @@ def _run_study(study, dem_config, out_dir, progress, packing_progress) -> StudyR
         for P in study.pressures_Pa:
             gas_interface(study.gas, T + 0.5, P, mat.molar_mass_kg_mol)  # validates, cached
     d = study.diameter_m
-    res = replace(RESOLUTIONS[study.resolution], contacts=study.contacts)
+    options = study.cube_options()
+    res = options.mesh_resolution()
+    grid = study.condition_grid()
+    services = services or current_services()
+    pipeline = services.cube
     timings: dict[str, float] = {}
     structures: dict[str, dict] = {}
     rows: list[dict] = []
@@ -498,21 +567,18 @@ def _run_study(study, dem_config, out_dir, progress, packing_progress) -> StudyR
 
             suffix = f"{d * 1e6:.4g}um_s{seed}{_cube_suffix(k)}"
             mesh_path = out / f"mesh_{structure}_{suffix}.npz"
-            mesh = load_mesh(mesh_path, m_key)  # None for a mesh of another cube
-            if mesh is None:
-                say(
-                    f"{label}: meshing the {geom.edge_D:.3g} D cube ({len(geom.radii_D)} "
-                    f"spheres, {len(geom.contacts)} necks, {study.resolution} resolution; gmsh "
-                    "gives no progress, the longest stage of a run)"
-                )
-                t_mesh = time.perf_counter()
-                mesh = build_mesh(geom, res, when_a_core_frees=gas_preload)
-                save_mesh(mesh, mesh_path, m_key)
-                t_mesh = time.perf_counter() - t_mesh
+            # the mesh (reloaded if a killed run left it for this key), then the conditions
+            # still missing, each case written as soon as it is solved: conduction's pipeline
+            def say_cube(line: str) -> None:
+                say(f"{label}: {line}")
+
+            mesh, mesh_info = pipeline.mesh(geom, options, mesh_path, m_key, say_cube)
+            if mesh_info.reused:
+                say(f"{label}: mesh reused from {mesh_path.name} ({mesh.n_elements} tetrahedra)")
+            else:
+                t_mesh = mesh_info.mesh_s
                 timings[f"mesh_{structure}"] = timings.get(f"mesh_{structure}", 0.0) + t_mesh
                 say(f"{label}: {mesh.n_elements} tetrahedra in {t_mesh:.0f} s")
-            else:
-                say(f"{label}: mesh reused from {mesh_path.name} ({mesh.n_elements} tetrahedra)")
             say(f"{label}: solving {len(todo)} conditions (T, P) on the mesh")
 
             def write_case(c, n_elements=mesh.n_elements):
@@ -528,16 +594,8 @@ def _run_study(study, dem_config, out_dir, progress, packing_progress) -> StudyR
                     },
                 )
 
-            result, _ = cube_conductivity(
-                geom,
-                mat,
-                study.gas,
-                mesh=mesh,
-                conditions=todo,
-                vacuum=study.vacuum,
-                progress=bar,
-                on_case=write_case,
-                gas_model=study.gas_model,
+            result, _, _ = pipeline.solve(
+                geom, mat, grid.only(todo), options, mesh=mesh, progress=bar, on_case=write_case
             )
             for name, v in (
                 (f"conduction_{structure}", time.perf_counter() - t0),  # mesh + solves
@@ -549,14 +607,14 @@ def _run_study(study, dem_config, out_dir, progress, packing_progress) -> StudyR
                 out / f"structure_{structure}_s{seed}{_cube_suffix(k)}.json",
                 {**info, "mesh_key": m_key, "provenance": prov},
             )
-            mesh_path.unlink()  # every case of this cube is on disk now
+            mesh_path.unlink(missing_ok=True)  # every case of this cube is on disk now
         return {(T, P): read_json(case_path(T, P), "resume file") for T, P in conds}
 
     if "dem" in study.structures:
         # the bed first, and its cubes placed, before any structure is meshed: cubes that do
         # not fit the poured bed stop the run here
         t0 = time.perf_counter()
-        pack_dir = ensure_packing(
+        pack_dir = services.pour(
             dem_config, out, mat, progress=packing_progress, announce=say, note=note
         )
         packing = read_csv(pack_dir / "packing.csv")
@@ -609,7 +667,7 @@ def _run_study(study, dem_config, out_dir, progress, packing_progress) -> StudyR
         if structure == "dem" and study.network_bed:
             t0 = time.perf_counter()
             net = _network_cases(
-                study, mat, packing, summ.get("key"), seed, cases, conds, note, say
+                study, mat, (packing, summ.get("key"), seed), cases, conds, services, (note, say)
             )
             timings["network_dem"] = timings.get("network_dem", 0.0) + time.perf_counter() - t0
             # the whole bed's rows, no cube: the same columns (a std of NaN), n_cubes 0
@@ -636,13 +694,16 @@ def _case_rows(study, mat, eps, structure, density, cn, seed, solved, model="fem
     return out
 
 
-def _network_cases(study, mat, packing, pour, seed, cases, conds, note, say) -> dict:
+def _network_cases(study, mat, bed, cases, conds, services, messages) -> dict:
     """Every condition of the DEM bed's thermal network (the whole poured bed, heat along z,
     the bulk's k: :data:`NETWORK_OPTIONS`), from its stored case files or solved now with
     :func:`particlebed.network.network_conductivity` (all missing conditions in one call,
-    each written as a case file); returns the case dicts by (T, P)."""
+    each written as a case file); returns the case dicts by (T, P). ``bed``: (packing, its
+    pour's key, seed); ``messages``: (note, say)."""
     from particlebed.provenance import provenance
 
+    packing, pour, seed = bed
+    note, say = messages
     d = study.diameter_m
     keys = {(T, P): network_case_key(study, mat, packing, pour, T, P) for T, P in conds}
 
@@ -651,8 +712,7 @@ def _network_cases(study, mat, packing, pour, seed, cases, conds, note, say) -> 
 
     todo = _cases_to_solve("dem network", keys, case_path, note)
     if todo:
-        from particlebed.network import network_conductivity
-
+        network_conductivity = services.network
         temps = sorted({T for T, _ in todo})
         press = sorted({P for _, P in todo})
         say(
@@ -660,16 +720,11 @@ def _network_cases(study, mat, packing, pour, seed, cases, conds, note, say) -> 
             f"{len(todo)} conditions (T, P), heat along z"
         )
         t0 = time.perf_counter()
-        res = network_conductivity(
-            packing,
-            mat,
-            study.gas,
-            temps,
-            press,
-            gas_model=study.gas_model,
-            keep_fields=False,
-            **NETWORK_OPTIONS,
-        )
+        from particlebed.network.options import NetworkOptions
+        from particlebed.physics.conditions import ConditionGrid
+
+        options = NetworkOptions(gas_model=study.gas_model, keep_fields=False, **NETWORK_OPTIONS)
+        res = network_conductivity(packing, ConditionGrid(temps, press, study.gas), options, mat)
         prov = provenance(seeds=seed)
         todo_set = set(todo)
         by_condition = zip([(T, P) for T in temps for P in press], res.cases, strict=True)

@@ -4,7 +4,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from particlebed.cli.common import emit
+from particlebed.cli.common import add_json_option, emit
 from particlebed.config import build_section, list_of
 from particlebed.errors import ParameterError, check_range
 from particlebed.units import parse_integer, parse_length, parse_number
@@ -45,7 +45,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="built-in material (silica, alumina, bauxite) or TOML file (default silica)",
     )
     p.add_argument("--out", help="write calibration.json into this folder (default: none)")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_json_option(p, "print one JSON object")
     p.set_defaults(func=run)
 
 

@@ -61,3 +61,83 @@ def emit(data: dict[str, Any], as_json: bool, title: str = "") -> None:
         sys.stdout.write(to_json(data) + "\n")
     else:
         print_table(data, title)
+
+
+#: --contacts (conductivity, run, reproduce)
+CONTACT_CHOICES = ("subgrid", "resolved")
+CONTACTS_HELP = (
+    "subgrid (default): each neck and narrow gap, with the gas film around it, is not meshed "
+    "inside a cap of radius 0.3 R; the two caps are coupled by a conductance from the "
+    "asymptotics; resolved: the neck meshed (the reference, minutes per cube)"
+)
+
+
+def add_grid_options(p: argparse.ArgumentParser) -> None:
+    """-T/--temperature, -P/--pressure (comma-separated lists, units) and --gas: a
+    :class:`~particlebed.physics.conditions.ConditionGrid` (conductivity, network)."""
+    p.add_argument(
+        "--temperature",
+        "-T",
+        default="27C",
+        help="mean temperature T0, e.g. 27C or 300K, comma-separated for several; a bare number "
+        "is K (default 27C)",
+    )
+    p.add_argument(
+        "--pressure",
+        "-P",
+        default="760torr",
+        help="gas pressure(s), e.g. 20torr,760torr; a bare number is Pa (default 760torr)",
+    )
+    p.add_argument("--gas", default="N2", help="gas: N2, He, Ar, air, CO2 (default N2)")
+
+
+def grid_from(args: argparse.Namespace):
+    """The :class:`~particlebed.physics.conditions.ConditionGrid` of :func:`add_grid_options`."""
+    from particlebed.physics.conditions import ConditionGrid
+    from particlebed.schema import list_of
+    from particlebed.units import parse_pressure, parse_temperature
+
+    temps = list_of(parse_temperature)(args.temperature, "temperature")
+    press = list_of(parse_pressure)(args.pressure, "pressure")
+    return ConditionGrid(temperatures_K=temps, pressures_Pa=press, gas=args.gas)
+
+
+def add_gas_model_option(
+    p: argparse.ArgumentParser, default: str | None = "knudsen", help_tail: str = ""
+) -> None:
+    """--gas-model, its choices from the registry (``physics/gas_models.py``)."""
+    from particlebed.physics.gas_models import GAS_MODELS, gas_model_help
+
+    p.add_argument(
+        "--gas-model",
+        choices=tuple(GAS_MODELS),
+        default=default,
+        help=gas_model_help() + help_tail,
+    )
+
+
+def add_contacts_option(p: argparse.ArgumentParser, default: str | None = "subgrid") -> None:
+    """--contacts: subgrid or resolved."""
+    p.add_argument("--contacts", choices=CONTACT_CHOICES, default=default, help=CONTACTS_HELP)
+
+
+def add_resolution_option(p: argparse.ArgumentParser) -> None:
+    """--resolution: quick, default or fine (the mesh)."""
+    p.add_argument(
+        "--resolution", default="default", help="mesh: quick, default or fine (default default)"
+    )
+
+
+def add_solver_option(p: argparse.ArgumentParser, choices: tuple[str, ...], default: str) -> None:
+    """--solver: the linear solver strategy by name."""
+    p.add_argument(
+        "--solver",
+        choices=choices,
+        default=default,
+        help=f"linear solver: {', '.join(choices)} (default {default})",
+    )
+
+
+def add_json_option(p: argparse.ArgumentParser, help: str = "print one JSON object") -> None:
+    """--json."""
+    p.add_argument("--json", action="store_true", help=help)

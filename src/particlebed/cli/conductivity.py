@@ -3,24 +3,23 @@
 import argparse
 from pathlib import Path
 
-from particlebed.cli.common import emit
-from particlebed.config import list_of
+from particlebed.cli.common import (  # noqa: F401 - CONTACT_CHOICES, CONTACTS_HELP: importable
+    CONTACT_CHOICES,
+    CONTACTS_HELP,
+    add_contacts_option,
+    add_gas_model_option,
+    add_grid_options,
+    add_json_option,
+    add_resolution_option,
+    add_solver_option,
+    emit,
+    grid_from,
+)
 from particlebed.errors import ParameterError
-from particlebed.physics.rarefaction import GAS_MODEL_HELP, GAS_MODELS
 from particlebed.units import (
     parse_integer,
     parse_length,
     parse_number,
-    parse_pressure,
-    parse_temperature,
-)
-
-#: --contacts (conductivity, run, reproduce)
-CONTACT_CHOICES = ("subgrid", "resolved")
-CONTACTS_HELP = (
-    "subgrid (default): each neck and narrow gap, with the gas film around it, is not meshed "
-    "inside a cap of radius 0.3 R; the two caps are coupled by a conductance from the "
-    "asymptotics; resolved: the neck meshed (the reference, minutes per cube)"
 )
 
 
@@ -72,20 +71,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--gap", help="lattice without contacts: gap between neighbours, > 0 to 1 D (default none)"
     )
-    p.add_argument(
-        "--temperature",
-        "-T",
-        default="27C",
-        help="mean temperature T0, e.g. 27C or 300K, comma-separated for several; a bare number "
-        "is K (default 27C)",
-    )
-    p.add_argument(
-        "--pressure",
-        "-P",
-        default="760torr",
-        help="gas pressure(s), e.g. 20torr,760torr; a bare number is Pa (default 760torr)",
-    )
-    p.add_argument("--gas", default="N2", help="gas: N2, He, Ar, air, CO2 (default N2)")
+    add_grid_options(p)
     p.add_argument(
         "--solid",
         default="silica",
@@ -98,19 +84,18 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="k_s from the solid alone (default) or a 0.01 Torr solve as in the paper, which "
         "keeps continuum gas between the plates (docs/conduction.md)",
     )
-    p.add_argument("--gas-model", choices=GAS_MODELS, default="knudsen", help=GAS_MODEL_HELP)
-    p.add_argument("--contacts", choices=CONTACT_CHOICES, default="subgrid", help=CONTACTS_HELP)
+    add_gas_model_option(p)
+    add_contacts_option(p)
     p.add_argument("--ks", help="verification: fixed solid conductivity, W/m K")
     p.add_argument("--kg", help="verification: fixed gas conductivity, W/m K")
     p.add_argument("--interface-resistance", help="verification: R_K, m^2 K/W")
     p.add_argument("--no-kapitza", action="store_true", help="verification: perfect interfaces")
-    p.add_argument(
-        "--resolution", default="default", help="mesh: quick, default or fine (default default)"
-    )
+    add_resolution_option(p)
+    add_solver_option(p, ("amg-cg", "direct"), "amg-cg")
     p.add_argument(
         "--out", help="folder for result.json, temperature.vtu, midplane.png (default: none)"
     )
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_json_option(p)
     p.set_defaults(func=run)
 
 
@@ -130,8 +115,7 @@ def run(args: argparse.Namespace) -> int:
     from particlebed.io.atomic import write_json
 
     neck = args.neck if args.neck in ("jkr", "dem") else parse_number(args.neck, "neck")
-    temps = list_of(parse_temperature)(args.temperature, "temperature")
-    press = list_of(parse_pressure)(args.pressure, "pressure")
+    grid = grid_from(args)
     packing_path = _packing_source(args)
     if args.out is not None:  # --out "" is refused, not taken as "not given"
         from particlebed.io.paths import check_output_dir
@@ -141,28 +125,9 @@ def run(args: argparse.Namespace) -> int:
     centre = None
     if args.centre is not None and not args.lattice:  # a lattice cube has no centre to choose
         centre = tuple(parse_length(v, "centre") for v in args.centre)
-    rk = None
-    if not args.no_kapitza and args.interface_resistance is not None:
-        rk = parse_number(args.interface_resistance, "interface_resistance")
-    solution = solve_cube(
-        source,
-        args.solid,
-        args.gas,
-        temps,
-        press,
-        edge_D=4.0
-        if args.edge is None
-        else parse_number(args.edge, "cube" if args.lattice else "edge"),
-        centre_m=centre,
-        neck=neck,
-        resolution=args.resolution,
-        vacuum=args.vacuum,
-        k_s_W_mK=None if args.ks is None else parse_number(args.ks, "ks"),
-        k_g_W_mK=None if args.kg is None else parse_number(args.kg, "kg"),
-        kapitza_resistance_m2K_W=rk,
-        gas_model=args.gas_model,
-        contacts=args.contacts,
-    )
+    edge = 4.0 if args.edge is None else parse_number(args.edge, "cube" if args.lattice else "edge")
+    options = _cube_options(args, edge_D=edge, centre_m=centre, neck=neck)
+    solution = solve_cube(source, grid, options, args.solid)
     result = solution.result
     d = result.to_dict()
     from particlebed.provenance import provenance
@@ -198,16 +163,12 @@ def _run_cubes(args: argparse.Namespace, n_cubes: int) -> int:
     from particlebed.io.atomic import write_json
 
     neck = args.neck if args.neck in ("jkr", "dem") else parse_number(args.neck, "neck")
-    temps = list_of(parse_temperature)(args.temperature, "temperature")
-    press = list_of(parse_pressure)(args.pressure, "pressure")
+    grid = grid_from(args)
     packing_path = _packing_source(args)
     if args.out is not None:  # --out "" is refused, not taken as "not given"
         from particlebed.io.paths import check_output_dir
 
         check_output_dir(args.out, "out")
-    rk = None
-    if not args.no_kapitza and args.interface_resistance is not None:
-        rk = parse_number(args.interface_resistance, "interface_resistance")
 
     def solved(k: int, solution) -> None:
         if args.out:
@@ -216,24 +177,9 @@ def _run_cubes(args: argparse.Namespace, n_cubes: int) -> int:
             solution.problem.forget()  # the hierarchies are not needed for the fields
             write_cube_fields(Path(args.out) / f"cube_{k}", solution)
 
-    res = solve_cubes(
-        packing_path,
-        args.solid,
-        args.gas,
-        temps,
-        press,
-        cubes=n_cubes,
-        edge_D=4.0 if args.edge is None else parse_number(args.edge, "edge"),
-        neck=neck,
-        resolution=args.resolution,
-        vacuum=args.vacuum,
-        k_s_W_mK=None if args.ks is None else parse_number(args.ks, "ks"),
-        k_g_W_mK=None if args.kg is None else parse_number(args.kg, "kg"),
-        kapitza_resistance_m2K_W=rk,
-        gas_model=args.gas_model,
-        contacts=args.contacts,
-        on_solution=solved,
-    )
+    edge = 4.0 if args.edge is None else parse_number(args.edge, "edge")
+    options = _cube_options(args, edge_D=edge, neck=neck, cubes=n_cubes)
+    res = solve_cubes(packing_path, grid, options, args.solid, on_solution=solved)
     d = res.to_dict()
     from particlebed.provenance import provenance
 
@@ -265,6 +211,27 @@ def _run_cubes(args: argparse.Namespace, n_cubes: int) -> int:
             f"k_g = {st.k_g_W_mK:.5g} +- {st.k_g_std_W_mK:.2g} W/m K"
         )
     return 0
+
+
+def _cube_options(args: argparse.Namespace, **geometry):
+    """The :class:`~particlebed.conduction.options.CubeOptions` of the options (``geometry``:
+    edge, centre, neck and cubes, parsed by the caller)."""
+    from particlebed.conduction.options import CubeOptions
+
+    rk = None
+    if not args.no_kapitza and args.interface_resistance is not None:
+        rk = parse_number(args.interface_resistance, "interface_resistance")
+    return CubeOptions(
+        **geometry,
+        resolution=args.resolution,
+        vacuum=args.vacuum,
+        k_s_W_mK=None if args.ks is None else parse_number(args.ks, "ks"),
+        k_g_W_mK=None if args.kg is None else parse_number(args.kg, "kg"),
+        kapitza_resistance_m2K_W=rk,
+        gas_model=args.gas_model,
+        contacts=args.contacts,
+        solver=args.solver,
+    )
 
 
 def _packing_source(args: argparse.Namespace) -> str | None:

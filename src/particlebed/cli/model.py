@@ -3,7 +3,12 @@
 import argparse
 
 from particlebed.analytic import MODELS, bed_model
-from particlebed.cli.common import add_conditions_options, conditions_overrides, emit
+from particlebed.cli.common import (
+    add_conditions_options,
+    add_json_option,
+    conditions_overrides,
+    emit,
+)
 from particlebed.config import BedGeometry, Conditions, build_section, load_toml
 
 #: Keys of the JSON output kept for one version beside their new names (until 0.3):
@@ -29,7 +34,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="the solid material's conductivity, W/m K (default: the material's k_s(T))",
     )
     add_conditions_options(p, "[conditions] and [bed]")
-    p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    add_json_option(p, "print one JSON object instead of a table")
     p.set_defaults(func=run)
 
 

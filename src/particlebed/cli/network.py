@@ -2,16 +2,19 @@
 
 import argparse
 
-from particlebed.cli.common import emit
-from particlebed.config import list_of
+from particlebed.cli.common import (
+    add_gas_model_option,
+    add_grid_options,
+    add_json_option,
+    add_solver_option,
+    emit,
+    grid_from,
+)
 from particlebed.errors import ParameterError
-from particlebed.physics.rarefaction import GAS_MODELS
 from particlebed.units import (
     parse_integer,
     parse_length,
     parse_number,
-    parse_pressure,
-    parse_temperature,
 )
 
 
@@ -30,29 +33,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--diameter", "-D", help="sphere diameter of the lattice, e.g. 330um")
     p.add_argument("--cells", default="6", help="lattice cells per edge (default 6)")
-    p.add_argument(
-        "--temperature",
-        "-T",
-        default="27C",
-        help="T0, comma-separated list allowed, e.g. 27C,300C; a bare number is K (default 27C)",
-    )
-    p.add_argument(
-        "--pressure",
-        "-P",
-        default="760torr",
-        help="gas pressure(s), comma-separated, e.g. 20torr,1atm; a bare number is Pa "
-        "(default 760torr)",
-    )
-    p.add_argument("--gas", default="N2", help="N2, He, Ar, air, CO2 (default N2)")
+    add_grid_options(p)
     p.add_argument(
         "--solid", default="silica", help="built-in material or TOML file (default silica)"
     )
-    p.add_argument(
-        "--gas-model",
-        choices=GAS_MODELS,
-        default="knudsen",
-        help="recorded; both models give k_g / (h + 2 g) across a gap, the network's only gas, "
-        "so the result is the same (default knudsen)",
+    add_gas_model_option(
+        p,
+        help_tail="; in the network the two built-in models differ only in the outer film "
+        "(default knudsen)",
     )
     p.add_argument(
         "--direction", default="z", help="heat-flow directions, comma-separated: x,y,z (default z)"
@@ -82,28 +70,23 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--bulk", default="2", help="bulk region: this far from every side, D (default 2)"
     )
-    p.add_argument(
-        "--solver",
-        choices=("auto", "direct", "amg"),
-        default="auto",
-        help="linear solver: direct, amg or auto (default auto: direct for small networks)",
-    )
+    add_solver_option(p, ("auto", "direct", "amg"), "auto")
     p.add_argument(
         "--max-memory",
         help="refuse beds whose estimated memory exceeds this many GB (default 80 %% of the "
         "available memory)",
     )
     p.add_argument("--out", help="folder for results.json, results.csv, network.vtp, profiles.png")
-    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    add_json_option(p, "print the result as JSON")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Parse the options, call :func:`particlebed.network.network_conductivity`, write, print."""
     from particlebed.network import network_conductivity
+    from particlebed.network.options import NetworkOptions
 
-    temps = list_of(parse_temperature)(args.temperature, "temperature")
-    press = list_of(parse_pressure)(args.pressure, "pressure")
+    grid = grid_from(args)
     dirs = [d.strip() for d in args.direction.split(",") if d.strip()]
     cutoff = args.cutoff if args.cutoff == "face" else parse_number(args.cutoff, "cutoff")
     memory = None
@@ -114,12 +97,7 @@ def run(args: argparse.Namespace) -> int:
 
         check_output_dir(args.out, "out")
     source = _source(args)
-    result = network_conductivity(
-        source,
-        args.solid,
-        args.gas,
-        temps,
-        press,
+    options = NetworkOptions(
         directions=dirs,
         gas_model=args.gas_model,
         cutoff=cutoff,
@@ -131,6 +109,7 @@ def run(args: argparse.Namespace) -> int:
         max_memory_bytes=memory,
         keep_fields=bool(args.out),
     )
+    result = network_conductivity(source, grid, options, args.solid)
     if args.out:
         from particlebed.visuals.network import write_network_outputs
 

@@ -2,7 +2,12 @@
 
 import argparse
 
-from particlebed.cli.common import add_conditions_options, conditions_overrides, emit
+from particlebed.cli.common import (
+    add_conditions_options,
+    add_json_option,
+    conditions_overrides,
+    emit,
+)
 from particlebed.config import Conditions, build_section, load_toml
 from particlebed.properties import properties
 
@@ -10,7 +15,7 @@ from particlebed.properties import properties
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("props", help="gas, Kapitza and solid properties at one T and P")
     add_conditions_options(p)
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_json_option(p, "print one JSON object")
     p.set_defaults(func=run)
 
 

@@ -4,18 +4,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from particlebed.cli.conductivity import CONTACT_CHOICES, CONTACTS_HELP
+from particlebed.cli.common import add_contacts_option, add_gas_model_option, add_json_option
 from particlebed.errors import ParameterError
-from particlebed.physics.rarefaction import GAS_MODELS
 from particlebed.study import MODELS, RADIATION_MODELS
 from particlebed.units import parse_integer
-
-#: Help text of --gas-model (run, reproduce, conductivity).
-GAS_MODEL_HELP = (
-    "gas in the pores: knudsen (default; k_g / (1 + 2 g / l) with the local pore size l, right "
-    "from continuum to free-molecular flow) or jump (the paper's: bulk k_g and the Kapitza "
-    "resistance on every gas-solid interface)"
-)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -32,8 +24,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "one, results hold their mean and standard deviation",
     )
     p.add_argument("--cubes", help=CUBES_HELP + " (default 1 or [conduction] cubes)")
-    p.add_argument("--gas-model", choices=GAS_MODELS, help=GAS_MODEL_HELP)
-    p.add_argument("--contacts", choices=CONTACT_CHOICES, help=CONTACTS_HELP)
+    add_gas_model_option(p, default=None, help_tail=" (default knudsen or [conduction] gas_model)")
+    add_contacts_option(p, default=None)
     p.add_argument(
         "--model", choices=MODELS, help=MODEL_HELP + " (default fem or [conduction] model)"
     )
@@ -43,7 +35,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="k_r: opaque spheres with the material's eps(T) (default, or [bed] radiation) or "
         "translucent silica spheres (transparent below 4 um; docs/materials.md)",
     )
-    p.add_argument("--json", action="store_true", help=JSON_HELP)
+    add_json_option(p, JSON_HELP)
     p.set_defaults(func=run)
     r = sub.add_parser("reproduce", help="the paper's study: three sizes, DEM and SC, T x P grid")
     r.add_argument("--out", default="reproduce_out", help="output folder (default reproduce_out)")
@@ -64,10 +56,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="run the beds on the Dask scheduler at this address (default: local processes)",
     )
     r.add_argument("--cubes", default="1", help=CUBES_HELP + " (default 1)")
-    r.add_argument("--gas-model", choices=GAS_MODELS, default="knudsen", help=GAS_MODEL_HELP)
-    r.add_argument("--contacts", choices=CONTACT_CHOICES, default="subgrid", help=CONTACTS_HELP)
+    add_gas_model_option(r)
+    add_contacts_option(r)
     r.add_argument("--model", choices=MODELS, default="fem", help=MODEL_HELP + " (default fem)")
-    r.add_argument("--json", action="store_true", help=JSON_HELP)
+    add_json_option(r, JSON_HELP)
     r.set_defaults(func=run_reproduce)
 
 

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
-from particlebed.cli.common import emit
+from particlebed.cli.common import add_json_option, emit
 from particlebed.errors import ParameterError
 from particlebed.units import parse_integer, parse_length, parse_number, parse_time
 
@@ -55,7 +55,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--plot", help="PNG path (default: DATA stem + '_thw.png' in the current dir)")
     p.add_argument("--no-plot", action="store_true", help="do not write the plot")
     p.add_argument("--out", help="also write the result JSON to this file (default: none)")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_json_option(p, "print one JSON object")
     p.set_defaults(func=run)
 
     # One command, two spellings: 'thw simulate' (documented) is turned into 'thw-simulate' by
@@ -99,9 +99,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument(
         "--out", "-o", default="thw_simulated.csv", help="CSV to write (default thw_simulated.csv)"
     )
-    s.add_argument(
-        "--json", action="store_true", help="print a JSON summary (path, points, model, k)"
-    )
+    add_json_option(s, "print a JSON summary (path, points, model, k)")
     s.set_defaults(func=run_simulate)
 
 

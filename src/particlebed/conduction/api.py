@@ -13,8 +13,11 @@ Example (a notebook)::
 
     from particlebed.conduction import LatticeSpec, conductivity
 
-    r = conductivity(LatticeSpec("sc", 330e-6, cells=1), pressures_Pa=(2666.4, 101325.0))
+    from particlebed.conduction import ConditionGrid, CubeOptions
+
+    r = conductivity(LatticeSpec("sc", 330e-6), ConditionGrid(pressures_Pa=("20torr", "1atm")))
     [c.k_sg_W_mK for c in r.cases]
+    conductivity("packing.csv", options=CubeOptions(edge_D=5, cubes=3, gas_model="jump"))
 """
 
 from collections.abc import Callable, Mapping, Sequence
@@ -30,10 +33,16 @@ from particlebed.conduction.geometry import (
     cube_from_packing,
     lattice_cube,
 )
-from particlebed.conduction.mesh import RESOLUTIONS, MeshResolution
+from particlebed.conduction.options import (  # noqa: F401 - EDGE_RANGE_D: importable here
+    EDGE_RANGE_D,
+    MAX_CUBES,
+    CubeOptions,
+    resolve_arguments,
+)
 from particlebed.conduction.solver import ConductionProblem
-from particlebed.conduction.study import ConductivityResult, cube_conductivity, plain_conductivity
+from particlebed.conduction.study import ConductivityResult, plain_conductivity
 from particlebed.errors import ParameterError, check_range
+from particlebed.physics.conditions import ConditionGrid
 from particlebed.physics.solid import SolidMaterial, load_material
 from particlebed.structure.packing import Packing
 
@@ -41,10 +50,6 @@ from particlebed.structure.packing import Packing
 MAX_CELLS = 8
 #: Sphere diameters accepted, m (as ``diameter_m`` in the configs).
 DIAMETER_RANGE_M = (1e-7, 0.1)
-#: Cube edges accepted, D (as ``edge_D`` of a study).
-EDGE_RANGE_D = (1.0, 10.0)
-#: Most cubes of one bed averaged (as ``cubes`` of a study).
-MAX_CUBES = 64
 
 
 @dataclass(frozen=True)
@@ -179,109 +184,57 @@ class _Setup:
     """The checked inputs of a solve (everything but the cube)."""
 
     material: SolidMaterial
-    gas: str
-    temperatures_K: tuple[float, ...]
-    pressures_Pa: tuple[float, ...]
-    resolution: MeshResolution
-    vacuum: str
-    k_s_W_mK: float | None
-    k_g_W_mK: float | None
-    kapitza_resistance_m2K_W: float | None
-    gas_model: str
+    conditions: ConditionGrid
+    options: CubeOptions
 
     @classmethod
     def checked(
-        cls,
-        material,
-        gas,
-        temperatures_K,
-        pressures_Pa,
-        edge_D,
-        neck,
-        resolution,
-        vacuum,
-        k_s_W_mK,
-        k_g_W_mK,
-        kapitza_resistance_m2K_W,
-        gas_model,
-        contacts,
+        cls, material: SolidMaterial | str, conditions: ConditionGrid, options: CubeOptions
     ) -> "_Setup":
-        """Every input checked (:class:`ParameterError`) before any meshing."""
-        from dataclasses import replace
-
-        from particlebed.conduction.mesh import CONTACT_MODELS
-        from particlebed.physics.rarefaction import check_gas_model
-
-        check_gas_model(gas_model)
-        if contacts is not None and contacts not in CONTACT_MODELS:
-            raise ParameterError("contacts", contacts, " or ".join(CONTACT_MODELS))
-        if isinstance(resolution, str):
-            if resolution not in RESOLUTIONS:
-                raise ParameterError("resolution", resolution, ", ".join(RESOLUTIONS))
-            resolution = RESOLUTIONS[resolution]
-        if contacts is not None:
-            resolution = replace(resolution, contacts=contacts)
+        """What the options objects cannot check alone (the material's and the gas tables'
+        ranges at every condition), before any meshing (:class:`ParameterError`)."""
         mat = load_material(material) if isinstance(material, str) else material
-        verification = k_s_W_mK is not None or k_g_W_mK is not None
-        if verification and (k_s_W_mK is None or k_g_W_mK is None):
-            raise ParameterError("ks/kg", "one of them", "both --ks and --kg for verification")
-        check_range("cube", edge_D, *EDGE_RANGE_D, unit=" D")
-        if neck not in ("jkr", "dem"):  # neck radius / R; the spheres stay distinct below 1
-            check_range("neck", neck, 0.0, 1.0, low_inclusive=False, high_inclusive=False)
-        if verification:
-            check_range("ks", k_s_W_mK, 0.0, None, low_inclusive=False, unit=" W/m K")
-            check_range("kg", k_g_W_mK, 0.0, None, low_inclusive=False, unit=" W/m K")
-            if kapitza_resistance_m2K_W is not None:
+        if options.verification:
+            if options.kapitza_resistance_m2K_W is not None:
                 check_range(
-                    "interface_resistance", kapitza_resistance_m2K_W, 0.0, None, unit=" m^2 K/W"
+                    "interface_resistance",
+                    options.kapitza_resistance_m2K_W,
+                    0.0,
+                    None,
+                    unit=" m^2 K/W",
                 )
-        temps = _tuple(temperatures_K)
-        press = _tuple(pressures_Pa)
-        for t in temps:
-            mat.conductivity(t)  # range check before any meshing
-        if not verification:
-            from particlebed.physics.gas import check_conditions, gas_species
+            return cls(mat, conditions, options)
+        from particlebed.physics.gas import check_conditions, gas_species
 
-            gas_species(gas)
-            for t in temps:
-                for p in press:
-                    check_conditions(t, p)
-        return cls(
-            mat,
-            gas,
-            temps,
-            press,
-            resolution,
-            vacuum,
-            k_s_W_mK,
-            k_g_W_mK,
-            kapitza_resistance_m2K_W,
-            gas_model,
-        )
+        for t in conditions.temperatures_K:
+            mat.conductivity(t)  # range check before any meshing
+        gas_species(conditions.gas)
+        for t, p in conditions.conditions:
+            check_conditions(t, p)
+        return cls(mat, conditions, options)
 
     def solve(self, geom: CubeGeometry, kwargs: dict) -> CubeSolution:
-        """Mesh and solve the cube ``geom`` (``kwargs``: see :func:`conductivity`)."""
-        if self.k_s_W_mK is not None:  # verification mode
+        """Mesh and solve the cube ``geom`` with the ``pipeline`` in ``kwargs`` (default
+        :data:`~particlebed.conduction.pipeline.DEFAULT_PIPELINE`; the rest: see
+        :func:`conductivity`)."""
+        from particlebed.conduction.pipeline import DEFAULT_PIPELINE
+
+        run = dict(kwargs)
+        pipeline = run.pop("pipeline", None) or DEFAULT_PIPELINE
+        o = self.options
+        if o.verification:
+            mesh = run.pop("mesh", None)
+            if mesh is None:
+                mesh, _ = pipeline.mesh(geom, o)
+            if run:
+                raise ParameterError(
+                    "verification", ", ".join(sorted(run)), "mesh and pipeline only"
+                )
             result, problem = plain_conductivity(
-                geom,
-                self.k_s_W_mK,
-                self.k_g_W_mK,
-                self.kapitza_resistance_m2K_W,
-                self.resolution,
-                **kwargs,
+                geom, o.k_s_W_mK, o.k_g_W_mK, o.kapitza_resistance_m2K_W, mesh=mesh
             )
         else:
-            result, problem = cube_conductivity(
-                geom,
-                self.material,
-                self.gas,
-                self.temperatures_K,
-                self.pressures_Pa,
-                self.resolution,
-                vacuum=self.vacuum,
-                gas_model=self.gas_model,
-                **kwargs,
-            )
+            result, problem, _ = pipeline.solve(geom, self.material, self.conditions, o, **run)
         return CubeSolution(result, geom, problem)
 
 
@@ -319,100 +272,60 @@ def cube_geometry(
 
 def solve_cube(
     source: Source,
-    material: SolidMaterial | str = "silica",
-    gas: str = "N2",
-    temperatures_K: float | Sequence[float] = (300.15,),
-    pressures_Pa: float | Sequence[float] = (101325.0,),
-    *,
-    edge_D: float = 4.0,
-    centre_m: tuple[float, float, float] | None = None,
-    neck: str | float = "jkr",
-    resolution: str | MeshResolution = "default",
-    vacuum: str = "off",
-    k_s_W_mK: float | None = None,
-    k_g_W_mK: float | None = None,
-    kapitza_resistance_m2K_W: float | None = None,
-    gas_model: str = "knudsen",
-    contacts: str | None = None,
+    conditions: ConditionGrid | None = None,
+    options: CubeOptions | None = None,
+    material: SolidMaterial | str | None = None,
+    *legacy: Any,
     **kwargs: Any,
 ) -> CubeSolution:
-    """:func:`conductivity`, returning the cube and the solved problem too."""
-    setup = _Setup.checked(
-        material,
-        gas,
-        temperatures_K,
-        pressures_Pa,
-        edge_D,
-        neck,
-        resolution,
-        vacuum,
-        k_s_W_mK,
-        k_g_W_mK,
-        kapitza_resistance_m2K_W,
-        gas_model,
-        contacts,
+    """:func:`conductivity` of one cube, returning the cube and the solved problem too."""
+    conditions, options, material, kwargs = resolve_arguments(
+        "solve_cube", conditions, options, material, legacy, kwargs
     )
-    geom = cube_geometry(source, setup.material, edge_D, centre_m, neck)
+    setup = _Setup.checked(material, conditions, options)
+    geom = cube_geometry(source, setup.material, options.edge_D, options.centre_m, options.neck)
     return setup.solve(geom, kwargs)
 
 
 def solve_cubes(
     source: Packing | str | Path,
-    material: SolidMaterial | str = "silica",
-    gas: str = "N2",
-    temperatures_K: float | Sequence[float] = (300.15,),
-    pressures_Pa: float | Sequence[float] = (101325.0,),
-    *,
-    cubes: int = 2,
-    edge_D: float = 4.0,
-    neck: str | float = "jkr",
-    resolution: str | MeshResolution = "default",
-    vacuum: str = "off",
-    k_s_W_mK: float | None = None,
-    k_g_W_mK: float | None = None,
-    kapitza_resistance_m2K_W: float | None = None,
-    gas_model: str = "knudsen",
-    contacts: str | None = None,
+    conditions: ConditionGrid | None = None,
+    options: CubeOptions | None = None,
+    material: SolidMaterial | str | None = None,
+    *legacy: Any,
     on_solution: Callable[[int, CubeSolution], None] | None = None,
     **kwargs: Any,
 ) -> CubesResult:
-    """:func:`conductivity` of ``cubes`` non-overlapping cubes of a packing (or packing file),
-    placed by :func:`~particlebed.conduction.geometry.cube_centres`, each meshed and solved on
-    its own; their mean and sample standard deviation per condition.
+    """:func:`conductivity` of ``options.cubes`` non-overlapping cubes of a packing (or
+    packing file), placed by :func:`~particlebed.conduction.geometry.cube_centres`, each
+    meshed and solved on its own; their mean and sample standard deviation per condition.
 
     Every input, and that the cubes fit the bed, is checked and every cube is cut before the
     first is meshed. ``on_solution(index, solution)`` is called with each cube's
     :class:`CubeSolution` as soon as it is solved (to write its fields; the solutions are not
     kept). The other arguments are :func:`conductivity`'s.
     """
+    conditions, options, material, kwargs = resolve_arguments(
+        "solve_cubes", conditions, options, material, legacy, kwargs
+    )
+    cubes = options.cubes
     check_cubes(cubes, source)
     if "mesh" in kwargs:
         raise ParameterError("mesh", "given", "none with several cubes: each cube is meshed")
-    setup = _Setup.checked(
-        material,
-        gas,
-        temperatures_K,
-        pressures_Pa,
-        edge_D,
-        neck,
-        resolution,
-        vacuum,
-        k_s_W_mK,
-        k_g_W_mK,
-        kapitza_resistance_m2K_W,
-        gas_model,
-        contacts,
-    )
+    setup = _Setup.checked(material, conditions, options)
     if isinstance(source, str | Path):
         from particlebed.io.packing import read_packing
 
         source = read_packing(source)
     if not isinstance(source, Packing):
         raise ParameterError("source", type(source).__name__, "a Packing or a packing file")
+    edge_D = options.edge_D
     centres = cube_centres(source, edge_D, int(cubes))
     # one cube: the bed's central one, cut exactly as without cubes
     geoms = [
-        cube_from_packing(source, setup.material, edge_D, None if cubes == 1 else tuple(c), neck)
+        cube_from_packing(
+            source, setup.material, edge_D, None if cubes == 1 else tuple(c), options.neck
+        )
         for c in centres
     ]
     results = []
@@ -448,95 +361,42 @@ def check_cubes(cubes: int, source: object = None) -> int:
 
 def conductivity(
     source: Source,
-    material: SolidMaterial | str = "silica",
-    gas: str = "N2",
-    temperatures_K: float | Sequence[float] = (300.15,),
-    pressures_Pa: float | Sequence[float] = (101325.0,),
-    *,
-    edge_D: float = 4.0,
-    centre_m: tuple[float, float, float] | None = None,
-    neck: str | float = "jkr",
-    resolution: str | MeshResolution = "default",
-    vacuum: str = "off",
-    k_s_W_mK: float | None = None,
-    k_g_W_mK: float | None = None,
-    kapitza_resistance_m2K_W: float | None = None,
-    gas_model: str = "knudsen",
-    contacts: str | None = None,
-    cubes: int = 1,
+    conditions: ConditionGrid | None = None,
+    options: CubeOptions | None = None,
+    material: SolidMaterial | str | None = None,
+    *legacy: Any,
     **kwargs: Any,
 ) -> "ConductivityResult | CubesResult":
     """k_sg, k_s and k_g (W/m K) of the cube of ``source`` at every (T0, P).
 
     ``source``: a :class:`Packing`, a packing file path, a :class:`LatticeSpec` (or a mapping
-    of its fields) or a :class:`CubeGeometry`; ``edge_D``, ``centre_m`` (m) and ``neck`` shape
-    the cube (:func:`cube_geometry`). ``material``: a :class:`SolidMaterial` or a material name
-    or TOML file; ``gas``: N2, He, Ar, air, CO2; ``temperatures_K`` (K) and ``pressures_Pa``
-    (Pa): one value or a sequence each, solved as their grid. ``resolution``: ``"quick"``,
-    ``"default"``, ``"fine"`` or a :class:`MeshResolution`; ``vacuum``: ``"off"`` (k_s from the
-    solid alone) or ``"0.01torr"`` (the paper's near-vacuum solve); ``gas_model``:
-    ``"knudsen"`` (k_g / (1 + 2 g / l) in every pore, the default) or ``"jump"`` (the paper's
-    Kapitza jump on every interface; ``physics/rarefaction.py``); ``contacts``: ``"subgrid"``
-    (the default of every resolution: each neck and narrow gap, with the gas film around it,
-    is not meshed inside a cap of radius b = 0.3 R; the caps' opposite points are coupled by
-    a conductance from the asymptotics, ``conduction/subgrid.py``) or ``"resolved"`` (the
-    neck meshed: the reference); None keeps the resolution's.
+    of its fields) or a :class:`CubeGeometry`. ``conditions``: a
+    :class:`~particlebed.physics.conditions.ConditionGrid` (gas and the T0 x P grid; default
+    N2 at 27 C, 760 Torr). ``options``: a :class:`~particlebed.conduction.options.CubeOptions`
+    (cube edge, centre, necks, cubes, mesh resolution, contacts, gas model, vacuum route,
+    linear solver, verification conductivities; see there). ``material``: a
+    :class:`SolidMaterial` or a material name or TOML file (default silica).
 
-    ``cubes``: with a packing, ``cubes`` > 1 non-overlapping cubes of edge ``edge_D``
-    (:func:`~particlebed.conduction.geometry.cube_centres`; ``centre_m`` must be None) are
-    meshed and solved one by one, and a :class:`CubesResult` (each cube's result, their mean
-    and sample standard deviation per condition) is returned instead (:func:`solve_cubes`).
-    A lattice takes 1 only: its cell is exact already.
+    With ``options.cubes`` > 1 and a packing, that many non-overlapping cubes are meshed and
+    solved one by one and a :class:`CubesResult` (each cube's result, their mean and sample
+    standard deviation per condition) is returned (:func:`solve_cubes`). A lattice takes 1
+    only: its cell is exact already.
 
-    Verification mode: with both ``k_s_W_mK`` and ``k_g_W_mK`` (W/m K) the cube is solved with
-    these fixed conductivities and the interface resistance ``kapitza_resistance_m2K_W``
-    (m^2 K/W; None: perfect interfaces), no gas model.
-
-    The conditions are checked before any meshing (:class:`ParameterError`). Other keyword
-    arguments go to :func:`~particlebed.conduction.study.cube_conductivity` (``mesh``,
-    ``rtol``, ``progress``, ``on_case``, ...; in verification mode only ``mesh``).
+    Everything is checked before any meshing (:class:`ParameterError`). Other keyword
+    arguments are run control: ``pipeline`` (a
+    :class:`~particlebed.conduction.pipeline.CubePipeline`: mesher, mesh store and solver),
+    ``mesh`` (a ready mesh of the cube), ``progress`` and ``on_case``
+    (:func:`~particlebed.conduction.study.cube_conductivity`; in verification mode only
+    ``mesh`` and ``pipeline``). The keyword form of the
+    previous release (``conductivity(source, "silica", "N2", T, P, edge_D=..., ...)``) still
+    works until 0.3, with a DeprecationWarning.
     """
-    if check_cubes(cubes, source) > 1:
-        if centre_m is not None:
-            raise ParameterError(
-                "centre", centre_m, "none with cubes > 1 (the cubes are placed by cube_centres)"
-            )
-        return solve_cubes(
-            source,
-            material,
-            gas,
-            temperatures_K,
-            pressures_Pa,
-            cubes=cubes,
-            edge_D=edge_D,
-            neck=neck,
-            resolution=resolution,
-            vacuum=vacuum,
-            k_s_W_mK=k_s_W_mK,
-            k_g_W_mK=k_g_W_mK,
-            kapitza_resistance_m2K_W=kapitza_resistance_m2K_W,
-            gas_model=gas_model,
-            contacts=contacts,
-            **kwargs,
-        )
-    return solve_cube(
-        source,
-        material,
-        gas,
-        temperatures_K,
-        pressures_Pa,
-        edge_D=edge_D,
-        centre_m=centre_m,
-        neck=neck,
-        resolution=resolution,
-        vacuum=vacuum,
-        k_s_W_mK=k_s_W_mK,
-        k_g_W_mK=k_g_W_mK,
-        kapitza_resistance_m2K_W=kapitza_resistance_m2K_W,
-        gas_model=gas_model,
-        contacts=contacts,
-        **kwargs,
-    ).result
+    conditions, options, material, kwargs = resolve_arguments(
+        "conductivity", conditions, options, material, legacy, kwargs
+    )
+    if check_cubes(options.cubes, source) > 1:
+        return solve_cubes(source, conditions, options, material, **kwargs)
+    return solve_cube(source, conditions, options, material, **kwargs).result
 
 
 def _check_cells(cells: int) -> int:

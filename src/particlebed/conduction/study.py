@@ -13,10 +13,11 @@ import numpy as np
 
 from particlebed.conduction.geometry import CubeGeometry
 from particlebed.conduction.mesh import CubeMesh, MeshResolution, build_mesh
+from particlebed.conduction.options import CubeOptions, resolve_arguments
 from particlebed.conduction.solver import ConductionProblem
 from particlebed.physics import gas as gas_library
+from particlebed.physics.conditions import ConditionGrid
 from particlebed.physics.gas import gas_interface
-from particlebed.physics.gas_models import DEFAULT_GAS_MODEL, GasModel, get_gas_model
 from particlebed.physics.solid import SolidMaterial
 
 TORR = 101325.0 / 760.0
@@ -80,40 +81,54 @@ class ConductivityResult:
 def cube_conductivity(
     geometry: CubeGeometry,
     material: SolidMaterial,
-    gas: str = "N2",
-    temperatures_K: tuple[float, ...] = (300.15,),
-    pressures_Pa: tuple[float, ...] = (101325.0,),
-    resolution: MeshResolution | None = None,
-    vacuum: str = "off",
+    conditions: ConditionGrid | None = None,
+    options: CubeOptions | None = None,
+    *,
     mesh: CubeMesh | None = None,
     progress=None,
     on_case=None,
-    conditions: list[tuple[float, float]] | None = None,
-    rtol: float = 1e-7,
-    gas_model: str | GasModel = DEFAULT_GAS_MODEL,
+    **legacy,
 ) -> tuple[ConductivityResult, ConductionProblem]:
-    """Mesh once, then solve every (T, P) and the vacuum case per T.
+    """Mesh once (unless ``mesh`` is given), then solve every (T, P) of ``conditions`` (a
+    :class:`~particlebed.physics.conditions.ConditionGrid`; its ``points``, when given, are
+    solved instead of the grid: a resumed study solves only what is missing) and the vacuum
+    case per T, with the gas model, vacuum route, mesh resolution, linear solver and CG
+    tolerance of ``options`` (:class:`~particlebed.conduction.options.CubeOptions`).
 
-    ``gas_model`` is a registered :class:`~particlebed.physics.gas_models.GasModel` or its
-    name: ``"knudsen"`` (default: every gas element at k_g / (1 + 2 g / l) with its local pore
+    ``on_case(case)`` is called with each :class:`ConductivityCase` as soon as it is solved (a
+    resumable study writes it to disk there); ``progress`` wraps the conditions (tqdm).
+
+    The gas model (a registered :class:`~particlebed.physics.gas_models.GasModel` or its
+    name): ``"knudsen"`` (default: every gas element at k_g / (1 + 2 g / l) with its local pore
     size l, no interface jump; right from continuum to free-molecular flow) or ``"jump"`` (the
     paper's: bulk k_g and the Kapitza resistance on every interface;
     ``physics/rarefaction.py``).
 
-    ``conditions`` (K, Pa pairs), when given, replaces the grid of ``temperatures_K`` x
-    ``pressures_Pa`` (a resumed study solves only what is missing). ``on_case(case)`` is called
-    with each :class:`ConductivityCase` as soon as it is solved (a resumable study writes it to
-    disk there). ``rtol`` is CG's relative residual (:meth:`ConductionProblem.solve`).
-
-    ``vacuum`` is ``"off"`` (k_s from the solid alone, the default) or ``"0.01torr"`` (the
-    paper's near-vacuum solve, with the same gas model). With the jump model the 0.01 Torr
-    solve keeps the gas at its continuum conductivity, and gas channels that join the top and
-    bottom plates without crossing an interface carry heat that no temperature jump
+    ``options.vacuum`` is ``"off"`` (k_s from the solid alone, the default) or ``"0.01torr"``
+    (the paper's near-vacuum solve, with the same gas model). With the jump model the 0.01
+    Torr solve keeps the gas at its continuum conductivity, and gas channels that join the top
+    and bottom plates without crossing an interface carry heat that no temperature jump
     suppresses (0.0096 W/m K beside the solid's 0.0044 in the simple-cubic cell of 330 um
     silica); with the Knudsen model that gas part is a few per cent of k_s
     (docs/conduction.md).
+
+    The keyword form of the previous release (``gas``, ``temperatures_K``, ``pressures_Pa``,
+    ``resolution``, ``vacuum``, ``gas_model``, ``rtol``, and ``conditions`` as a list of
+    (T, P) pairs) still works until 0.3, with a DeprecationWarning.
     """
-    model = get_gas_model(gas_model)
+    conditions, options, _, rest = resolve_arguments(
+        "cube_conductivity",
+        conditions,
+        options,
+        None,
+        (),
+        legacy,
+        positional=("gas", "temperatures_K"),
+    )
+    if rest:
+        raise TypeError(f"cube_conductivity() got unexpected keyword arguments {sorted(rest)}")
+    model = options.gas()
+    vacuum, rtol = options.vacuum, options.rtol
     t0 = time.perf_counter()
     # CoolProp (3.4 s to import, its module set-up holding Python's lock) loads on the core
     # that the mesher's forked copy leaves idle: started before the mesh, the import held up
@@ -121,9 +136,9 @@ def cube_conductivity(
     m = (
         mesh
         if mesh is not None
-        else build_mesh(geometry, resolution, when_a_core_frees=gas_library.preload)
+        else build_mesh(geometry, options.mesh_resolution(), when_a_core_frees=gas_library.preload)
     )
-    problem = ConductionProblem(m, pore_size_D=gas_pore_size(geometry, m))
+    problem = ConductionProblem(m, pore_size_D=gas_pore_size(geometry, m), solver=options.solver)
     t1 = time.perf_counter()
 
     def solve(ks: float, gi, key: str):
@@ -133,11 +148,8 @@ def cube_conductivity(
         return problem.solve(ks, k_g, r_k, rtol, key, jump_distance_m=g, gas_model=model)
 
     cases = []
-    conds = (
-        list(conditions)
-        if conditions is not None
-        else [(T, P) for T in temperatures_K for P in pressures_Pa]
-    )
+    gas = conditions.gas
+    conds = conditions.conditions
     todo = conds if progress is None else progress(conds)
     unit_solid = None  # solid-only problem: linear in k_s, so one solve serves every T
     for T, P in todo:

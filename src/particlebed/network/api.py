@@ -31,24 +31,21 @@ a bed whose pairs would not fit in memory is refused with its estimate.
 
 import os
 import time
-from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from particlebed.errors import ParameterError, check_range
+from particlebed.errors import ParameterError
 from particlebed.network.conductances import PairGeometry, pair_conductances, wall_conductances
+from particlebed.network.options import AXES, BOUNDARIES, NetworkOptions  # noqa: F401 - importable here
 from particlebed.network.solver import face_radii, find_pairs, prepare_hierarchy, solve_plates
-from particlebed.numerics.solvers import LinearSolver
+from particlebed.numerics.solvers import LinearSolver  # noqa: F401 - in docstrings
+from particlebed.physics.conditions import ConditionGrid
 from particlebed.physics.solid import SolidMaterial, load_material
 from particlebed.structure.packing import Packing
 
-#: Boundaries of the heat flow: isothermal slabs of spheres, or isothermal plane walls laid
-#: against the outermost spheres, joined to them by sphere-wall conductances.
-BOUNDARIES = ("slabs", "walls")
-#: Directions of heat flow, by name.
-AXES = {"x": 0, "y": 1, "z": 2}
 #: Pairs closer than this (in D) touch: they get a JKR neck (as in the conduction cube).
 CONTACT_TOLERANCE_D = 1e-3
 #: Bytes per pair and per sphere assumed by the memory check (measured peak: 5.6 GB for
@@ -172,12 +169,6 @@ class NetworkResult:
         return out
 
 
-def _tuple(values) -> tuple[float, ...]:
-    if isinstance(values, str) or np.ndim(values) == 0:
-        return (values,)
-    return tuple(values)
-
-
 def _available_memory_bytes() -> int:
     """MemAvailable from /proc/meminfo, else the physical memory."""
     try:
@@ -222,25 +213,12 @@ def _read(packing) -> Packing:
 
 def network_conductivity(
     packing: Packing | str | Path,
-    material: SolidMaterial | str = "silica",
-    gas: str = "N2",
-    temperatures_K: float | Sequence[float] = (300.15,),
-    pressures_Pa: float | Sequence[float] = (101325.0,),
-    *,
-    directions: str | Sequence[str] = ("z",),
-    gas_model: str = "knudsen",
-    cutoff: str | float = "face",
-    max_gap_D: float = 0.5,
-    plate_D: float = 0.5,
-    boundary: str = "slabs",
-    bulk_D: float = 2.0,
-    profile_bin_D: float = 1.0,
-    wall_bin_D: float = 0.5,
-    wall_range_D: float = 5.0,
-    solver: "str | LinearSolver" = "auto",
-    max_memory_bytes: int | None = None,
-    keep_fields: bool = True,
+    conditions: ConditionGrid | None = None,
+    options: NetworkOptions | None = None,
+    material: SolidMaterial | str | None = None,
+    *legacy: Any,
     progress=None,
+    **legacy_options: Any,
 ) -> NetworkResult:
     """Effective conductivities of ``packing`` from its thermal network (module docstring).
 
@@ -248,10 +226,21 @@ def network_conductivity(
     ----------
     packing
         A Packing or a packing file (CSV or LIGGGHTS dump).
-    material, gas
-        Solid (a SolidMaterial, a built-in name or a TOML file) and gas (N2, He, Ar, air, CO2).
-    temperatures_K, pressures_Pa
-        T0 (K) and P (Pa), one value or a sequence each, solved as their grid.
+    conditions
+        A :class:`~particlebed.physics.conditions.ConditionGrid`: the gas (N2, He, Ar, air,
+        CO2) and T0 (K) x P (Pa), solved as their grid (default N2 at 27 C, 760 Torr).
+    options
+        A :class:`~particlebed.network.options.NetworkOptions` with the fields below.
+    material
+        Solid (a SolidMaterial, a built-in name or a TOML file; default silica).
+    progress
+        Optional callable(message) for progress lines.
+
+    The keyword form of the previous release (``network_conductivity(packing, material, gas,
+    T, P, directions=..., ...)``) still works until 0.3, with a DeprecationWarning.
+
+    Options
+    -------
     directions
         Heat-flow directions: "x", "y", "z", a string of them ("xyz", "x,z") or a sequence.
     gas_model
@@ -280,51 +269,38 @@ def network_conductivity(
         Refuse beds whose estimate exceeds this (default 80 % of the available memory).
     keep_fields
         Keep the first condition's temperatures and pair flows (:class:`NetworkFields`).
-    progress
-        Optional callable(message) for progress lines.
     """
     from particlebed.physics.gas import check_conditions, gas_interface, gas_species
     from particlebed.physics.radiation import radiative_conductivity
-    from particlebed.physics.rarefaction import check_gas_model
 
     t_start = time.perf_counter()
     # --- everything checked before any work
-    check_gas_model(gas_model)
-    mat = load_material(material) if isinstance(material, str) else material
-    temps = tuple(
-        check_range("temperature", t, 0.0, None, unit=" K") for t in _tuple(temperatures_K)
+    from particlebed.schema import legacy_arguments
+
+    conditions, options, material, rest = legacy_arguments(
+        "network_conductivity",
+        (conditions, options, material, *legacy),
+        legacy_options,
+        (ConditionGrid, NetworkOptions),
+        ("material", "gas", "temperatures_K", "pressures_Pa"),
     )
-    press = tuple(check_range("pressure", p, 0.0, None, unit=" Pa") for p in _tuple(pressures_Pa))
-    if not temps or not press:
-        raise ParameterError("temperature/pressure", "empty", "at least one value each")
+    if rest:
+        raise TypeError(f"network_conductivity() got unexpected keyword arguments {sorted(rest)}")
+    o = options
+    directions, gas_model, cutoff, max_gap_D = o.directions, o.gas_model, o.cutoff, o.max_gap_D
+    plate_D, boundary, bulk_D, solver = o.plate_D, o.boundary, o.bulk_D, o.solver
+    profile_bin_D, wall_bin_D, wall_range_D = o.profile_bin_D, o.wall_bin_D, o.wall_range_D
+    max_memory_bytes, keep_fields = o.max_memory_bytes, o.keep_fields
+    gas = conditions.gas
+    mat = load_material(material) if isinstance(material, str) else material
+    temps, press = conditions.temperatures_K, conditions.pressures_Pa
     gas_species(gas)
     for t in temps:
         mat.conductivity(t + 0.5)
         mat.emissivity_at(t)  # k_r at T0
         for p in press:
             check_conditions(t + 0.5, p)
-    dirs = tuple(directions.replace(",", "")) if isinstance(directions, str) else tuple(directions)
-    if not dirs:
-        raise ParameterError("direction", "none", "x, y or z")
-    for name in dirs:
-        if name not in AXES:
-            raise ParameterError("direction", name, "x, y or z")
-    if len(set(dirs)) != len(dirs):
-        raise ParameterError("direction", ",".join(dirs), "each of x, y, z at most once")
-    if cutoff != "face":
-        check_range("cutoff", cutoff, 0.0, 1.0, low_inclusive=False, unit=" R")
-    check_range("max_gap", max_gap_D, 0.0, 1.0, low_inclusive=False, unit=" D")
-    check_range("plate", plate_D, 0.0, 5.0, low_inclusive=False, unit=" D")
-    check_range("bulk", bulk_D, 0.0, 20.0, unit=" D")
-    check_range("profile_bin", profile_bin_D, 0.05, 10.0, unit=" D")
-    check_range("wall_bin", wall_bin_D, 0.05, 10.0, unit=" D")
-    check_range("wall_range", wall_range_D, 0.1, 50.0, unit=" D")
-    if isinstance(solver, str) and solver not in ("auto", "direct", "amg"):
-        raise ParameterError("solver", solver, "auto, direct or amg, or a LinearSolver")
-    if not isinstance(solver, str) and not callable(getattr(solver, "solve", None)):
-        raise ParameterError("solver", type(solver).__name__, "auto, direct, amg or a LinearSolver")
-    if boundary not in BOUNDARIES:
-        raise ParameterError("boundary", boundary, " or ".join(BOUNDARIES))
+    dirs = directions
     pk = _read(packing)
     if pk.n_particles < 2:
         raise ParameterError("packing", f"{pk.n_particles} sphere", "at least two spheres")

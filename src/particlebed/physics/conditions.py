@@ -74,8 +74,8 @@ def _pairs(value, parameter: str) -> tuple:
 @dataclass(frozen=True)
 class ConditionGrid:
     """One gas over the grid ``temperatures_K`` x ``pressures_Pa`` (K, Pa; text with units
-    accepted, a single value too), each value once; ``points``: (T, P) pairs that replace the
-    grid's (a resumed study solves only what is missing; each must lie on the grid).
+    accepted, a single value too), each value once; ``points``: (T, P) pairs solved instead of
+    the grid's (a resumed study solves only what is missing).
 
     The ranges here are the program's; the gas tables' own (``physics.gas.check_conditions``)
     and the solid's are checked by the solver that takes the grid, before any meshing."""
