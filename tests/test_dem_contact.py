@@ -160,14 +160,22 @@ def test_restitution_beta():
 
 def test_carry_history_follows_a_reordering():
     """Old pairs (0,1), (0,2), (1,2); particles reversed (new k = old 2 - k): every pair flips
-    its order, so its shear comes back with the opposite sign."""
+    its order, so its shear comes back with the opposite sign (a history the law declares
+    symmetric, HISTORY_FLIP = +1, with the same)."""
     from particlebed.dem.neighbors import carry_history
 
     old_start, old_nbr = np.array([0, 2, 3, 3]), np.array([1, 2, 2])
     old_hist = np.array([[1.0, 2, 3], [4, 5, 6], [7, 8, 9]])
     new_start, new_nbr = np.array([0, 2, 3, 3]), np.array([1, 2, 2])
-    h = carry_history(old_start, old_nbr, old_hist, new_start, new_nbr, 3, np.array([2, 1, 0]))
+    flip = np.array([-1.0, -1.0, -1.0])  # the shear displacement: odd under exchange
+    h = carry_history(
+        old_start, old_nbr, old_hist, new_start, new_nbr, 3, np.array([2, 1, 0]), flip
+    )
     np.testing.assert_array_equal(h, -old_hist[[2, 1, 0]])
+    even = carry_history(
+        old_start, old_nbr, old_hist, new_start, new_nbr, 3, np.array([2, 1, 0]), -flip
+    )
+    np.testing.assert_array_equal(even, old_hist[[2, 1, 0]])  # a symmetric history keeps it
 
 
 def test_sorting_the_particles_does_not_change_the_motion(tmp_path):

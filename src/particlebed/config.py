@@ -119,7 +119,7 @@ _STUDY_KEYS = frozenset(
     "resolution sc_cells solid structures temperatures_K vacuum vacuum_row".split()
 )
 _PACKING_KEYS = frozenset(
-    "box_D cohesion_a cohesion_b cohesion_rule diameter_m diameter_std_m dt_fraction "
+    "box_D cohesion_a cohesion_b cohesion_rule contact_law diameter_m diameter_std_m dt_fraction "
     "gravity_m_s2 inflow_fraction inflow_speed_m_s insertion ke_tolerance max_settle_chunks "
     "max_time_s n_particles rolling_friction seed shake_acceleration_g shake_amplitude_D "
     "shake_cycles skin_D softening speed_tolerance_m_s wall_cohesion".split()

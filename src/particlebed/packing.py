@@ -33,12 +33,18 @@ def analyze_packing(source: Packing | str | Path, **options) -> StructureReport:
 def packing_key(config: PackingConfig, material: SolidMaterial, engine: str = "numba"):
     """(key, inputs) of a pour: every field of ``config``, the material's data, the engine, the
     package version and the DEM numerics (:func:`particlebed.provenance.stage_key`). A study
-    reuses a stored pour only if its ``summary.json`` has this key."""
+    reuses a stored pour only if its ``summary.json`` has this key.
+
+    ``config.contact_law`` is among the fields only when it is not the default law
+    (``hertz_sjkr``; :func:`particlebed.dem.config.unkeyed_fields`): the key of a pour with the
+    default law is byte for byte the one it had before the law could be chosen, so stored
+    pours stay valid, and another law gives another key."""
+    from particlebed.dem.config import unkeyed_fields
     from particlebed.provenance import config_inputs, material_inputs, stage_key
 
+    dem = config_inputs(config, exclude=unkeyed_fields(config))
     return stage_key(
-        "packing",
-        {"dem": config_inputs(config), "material": material_inputs(material), "engine": engine},
+        "packing", {"dem": dem, "material": material_inputs(material), "engine": engine}
     )
 
 

@@ -7,6 +7,28 @@ from particlebed.cli.common import emit
 from particlebed.config import build_section, load_toml
 from particlebed.units import parse_number
 
+
+class _RegistryNames:
+    """The names of a registry of ``particlebed.dem`` (``ENGINES``, ``CONTACT_LAWS``) as
+    argparse ``choices``, read when argparse first checks a value or prints the help (the
+    option's ``metavar`` keeps the usage line from reading them): the parser of every
+    command is built at its start, and importing the DEM (numba) takes 0.4 s."""
+
+    def __init__(self, registry: str) -> None:
+        self.registry = registry
+
+    def _names(self) -> tuple[str, ...]:
+        import particlebed.dem
+
+        return tuple(getattr(particlebed.dem, self.registry))
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._names()
+
+    def __iter__(self):
+        return iter(self._names())
+
+
 SHOWN = (
     "n_particles",
     "bulk_packing_density",
@@ -64,9 +86,17 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--solid", help="material name or TOML file (default silica)")
     p.add_argument(
         "--engine",
-        choices=("numba", "liggghts"),
+        choices=_RegistryNames("ENGINES"),
         default="numba",
-        help="DEM engine (default numba; liggghts needs the liggghts executable)",
+        metavar="ENGINE",
+        help="DEM engine: %(choices)s (default numba; liggghts needs the liggghts executable)",
+    )
+    p.add_argument(
+        "--contact-law",
+        choices=_RegistryNames("CONTACT_LAWS"),
+        metavar="LAW",
+        help="contact law: %(choices)s (default hertz_sjkr, the paper's cohesive Hertz; hertz: "
+        "without cohesion; linear: spring-dashpot; docs/dem.md)",
     )
     p.add_argument("--out", help="output folder (default pack_<D>um)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -109,6 +139,7 @@ def packing_config(args: argparse.Namespace, toml: dict):
             "speed_tolerance_m_s": args.speed_tolerance,
             "max_settle_chunks": args.max_settle_chunks,
             "dt_fraction": args.dt_fraction,
+            "contact_law": args.contact_law,
         },
         "dem",
     )
@@ -131,7 +162,8 @@ def run(args: argparse.Namespace) -> int:
     box = " x ".join(f"{b:g}" for b in cfg.box_D)
     print(
         f"pack: pouring {cfg.n_particles} spheres of {cfg.diameter_m * 1e6:.4g} um into a "
-        f"{box} D box with the {args.engine} engine, seed {cfg.seed}{origin}; the paper's "
+        f"{box} D box with the {args.engine} engine and the {cfg.contact_law} contact law, "
+        f"seed {cfg.seed}{origin}; the paper's "
         "4500-sphere box takes 1-2 min for 330 um and up to 10 min for 23 um on 2 cores "
         "(BENCHMARKS.md)",
         file=sys.stderr,

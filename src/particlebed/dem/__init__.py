@@ -1,5 +1,7 @@
 """Discrete element packing: cohesive Hertz spheres poured into a box.
 
+The contact law is a plug-in chosen by name (``PackingConfig.contact_law``, a key of
+:data:`CONTACT_LAWS`: ``hertz_sjkr``, the default, ``hertz``, ``linear``; ``dem/contact.py``).
 Two engines behind one signature, ``engine(config, material=None, work_dir=None,
 progress=None) -> PourResult`` (a :class:`~particlebed.structure.packing.Packing` and the run's
 metadata): ``"numba"`` (our kernels, :func:`pour_numba`) and ``"liggghts"`` (LIGGGHTS 3.8 run
@@ -10,6 +12,7 @@ with mpirun, :func:`pour_liggghts`). Neither analyses nor writes its packing;
 from collections.abc import Callable
 
 from particlebed.dem.config import PackingConfig
+from particlebed.dem.contact import CONTACT_LAWS, get_contact_law
 from particlebed.dem.engine import PourSimulation, pour, pour_numba
 from particlebed.dem.liggghts import pour_liggghts
 from particlebed.dem.result import PourResult
@@ -28,11 +31,13 @@ def get_engine(name: str) -> Callable[..., PourResult]:
 
 
 __all__ = [
+    "CONTACT_LAWS",
     "ENGINES",
     "Packing",
     "PackingConfig",
     "PourResult",
     "PourSimulation",
+    "get_contact_law",
     "get_engine",
     "pour",
     "pour_liggghts",

@@ -1,6 +1,6 @@
 """Configuration of a DEM pour (section ``[dem]`` of a TOML file)."""
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 from particlebed.config import flag, integer, param, text, validate
 from particlebed.errors import ParameterError
@@ -19,7 +19,10 @@ class PackingConfig:
     """A pour of spheres into an open-top box (paper section II.B; LIGGGHTS deck ``in.pour``).
 
     Lengths given in diameters (``_D``) are multiples of the mean diameter. The stream enters
-    through the top plane of the box, z = box_D[2] D.
+    through the top plane of the box, z = box_D[2] D. ``contact_law`` names a law of
+    :data:`particlebed.dem.contact.CONTACT_LAWS` (default ``hertz_sjkr``, the paper's); it
+    enters a pour's key and restart fingerprint only when it is not the default
+    (:func:`unkeyed_fields`).
     """
 
     diameter_m: float = param(330e-6, "m", 1e-7, 0.1, parse=parse_length)
@@ -30,6 +33,9 @@ class PackingConfig:
     inflow_fraction: float = param(0.2, "", 0.0, 0.5, low_inclusive=False)
     inflow_speed_m_s: float = param(0.1, "m/s", 0.0, 100.0)
     softening: float = param(1000.0, "", 1.0, 1e6, doc="E_dem = E / softening")
+    contact_law: str = param(
+        "hertz_sjkr", parse=text, doc="hertz_sjkr (cohesive, paper), hertz or linear (dem.contact)"
+    )
     cohesion_a: float = param(0.25, "J/m^(3-b)", 0.0, None)
     cohesion_b: float = param(2.0, "", 0.0, 4.0)
     cohesion_rule: str = param("energy", parse=text, doc="energy (E^0.8), force (E^2/3), ...")
@@ -55,3 +61,25 @@ class PackingConfig:
 
         if self.cohesion_rule not in COHESION_RULES:
             raise ParameterError("cohesion_rule", self.cohesion_rule, ", ".join(COHESION_RULES))
+        from particlebed.dem.contact import get_contact_law
+
+        law = get_contact_law(self.contact_law)
+        if self.rolling_friction > 0 and not law.ROLLING:
+            raise ParameterError(
+                "rolling_friction",
+                self.rolling_friction,
+                f"0 (contact law {self.contact_law} has no rolling friction)",
+            )
+
+
+#: Fields that enter a pour's key (``particlebed.packing.packing_key``) and its restart
+#: fingerprint only when they differ from their default: they came after pours were stored,
+#: and the pours made before them keep their keys.
+KEYED_WHEN_SET = ("contact_law",)
+
+
+def unkeyed_fields(config: PackingConfig) -> tuple[str, ...]:
+    """The fields of :data:`KEYED_WHEN_SET` that ``config`` leaves at their default value: left
+    out of the pour's key and fingerprint, which are then byte for byte those of before."""
+    defaults = {f.name: f.default for f in fields(PackingConfig)}
+    return tuple(k for k in KEYED_WHEN_SET if getattr(config, k) == defaults[k])

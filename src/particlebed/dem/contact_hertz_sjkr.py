@@ -1,62 +1,61 @@
 """Contact law ``hertz tangential history cohesion sjkr`` as in LIGGGHTS 3.8 (physics.md 2).
 
-A contact law module provides ``parameters(...) -> np.ndarray`` and a numba function
-``law(delta, reff, meff, area, vn, vtx, vty, vtz, shx, shy, shz, dt, p)`` returning
-``(fn, ftx, fty, ftz, shx, shy, shz)``: the normal force along n (positive = repulsive,
-cohesion included), the tangential force vector and the updated shear displacement. The
-engine does geometry, kinematics and torques; swapping this module swaps the physics.
+The default law: :mod:`particlebed.dem.contact_hertz` (Hertz-Mindlin, rolling torque) with the
+simplified JKR cohesion -k_c A of LIGGGHTS' ``cohesion_model_sjkr.h``, A the area of the circle
+where the two spheres (or the sphere and the wall) intersect; k_c from ``cohesion_a``,
+``cohesion_b`` and ``cohesion_rule`` (:func:`particlebed.dem.scaling.cohesion_energy_density`),
+0 at walls without ``wall_cohesion``. The contact-law protocol is in
+:mod:`particlebed.dem.contact`.
 """
 
-from math import log, pi, sqrt
+from math import pi
 
 import numpy as np
 from numba import njit
 
 from particlebed.dem._numba import JIT
+from particlebed.dem.config import PackingConfig
+from particlebed.dem.contact_hertz import elastic_constants, hertz_mindlin
+from particlebed.dem.scaling import cohesion_energy_density
+from particlebed.physics.solid import SolidMaterial
 
-SQRT_5_6 = sqrt(5.0 / 6.0)
+#: History floats per contact: the shear displacement vector, m.
+HISTORY = 3
+#: Returns the rolling-resistance torque (reads ``rolling_friction``).
+ROLLING = True
+#: Cohesive: reads ``cohesion_a``, ``cohesion_b``, ``cohesion_rule`` and ``wall_cohesion``.
+COHESION = True
 
 
-def parameters(
-    youngs_Pa: float, poisson: float, restitution: float, friction: float, cohesion_J_m3: float
-) -> np.ndarray:
-    """[E*, G*, beta, mu, k_c] for two bodies of the same material (walls included)."""
-    e_star = 1.0 / (2.0 * (1.0 - poisson**2) / youngs_Pa)
-    g_star = 1.0 / (2.0 * 2.0 * (2.0 - poisson) * (1.0 + poisson) / youngs_Pa)
-    beta = log(restitution) / sqrt(log(restitution) ** 2 + pi**2)
-    return np.array([e_star, g_star, beta, friction, cohesion_J_m3])
+def parameters(config: PackingConfig, material: SolidMaterial, wall: bool = False) -> np.ndarray:
+    """[E* (Pa), G* (Pa), beta, mu, k_c (J/m^3), mu_r] for pairs, or for walls (``wall``:
+    k_c = 0 without ``wall_cohesion``)."""
+    c = config
+    e_star, g_star, beta = elastic_constants(c, material)
+    kc = 0.0
+    if c.wall_cohesion or not wall:
+        kc = cohesion_energy_density(
+            c.diameter_m, c.cohesion_a, c.cohesion_b, c.softening, c.cohesion_rule
+        )
+    return np.array([e_star, g_star, beta, material.friction, kc, c.rolling_friction])
 
 
 @njit(**JIT)
-def law(delta, reff, meff, area, vn, vtx, vty, vtz, shx, shy, shz, dt, p):
-    e_star, g_star, beta, mu, kc = p[0], p[1], p[2], p[3], p[4]
-    srd = sqrt(reff * delta)
-    kn = 4.0 / 3.0 * e_star * srd
-    sn = 2.0 * e_star * srd
-    st = 8.0 * g_star * srd
-    gn = -2.0 * SQRT_5_6 * beta * sqrt(sn * meff)
-    gt = -2.0 * SQRT_5_6 * beta * sqrt(st * meff)
-    fn_contact = kn * delta - gn * vn  # elastic + damping (vn < 0 when approaching)
-    # tangential history spring with Coulomb cap on the elastic + damping normal force
-    shx += vtx * dt
-    shy += vty * dt
-    shz += vtz * dt
-    ftx = -st * shx
-    fty = -st * shy
-    ftz = -st * shz
-    ft = sqrt(ftx * ftx + fty * fty + ftz * ftz)
-    fmax = mu * abs(fn_contact)
-    if ft > fmax:
-        if ft > 0.0:
-            scale = fmax / ft
-            ftx *= scale
-            fty *= scale
-            ftz *= scale
-            shx = -ftx / st
-            shy = -fty / st
-            shz = -ftz / st
-    else:
-        ftx -= gt * vtx
-        fty -= gt * vty
-        ftz -= gt * vtz
-    return fn_contact - kc * area, ftx, fty, ftz, shx, shy, shz
+def contact_area(dist, dist2, ri, rj):
+    """Area of the circle where two spheres of radii ri, rj at centre distance ``dist`` (m;
+    ``dist2`` its square) intersect, or a sphere and a plane (``rj`` = 0) at distance
+    ``dist``, m^2."""
+    if rj == 0.0:
+        return pi * (ri * ri - dist2)
+    r = dist
+    return -pi / 4.0 * (r - ri - rj) * (r + ri - rj) * (r - ri + rj) * (r + ri + rj) / dist2
+
+
+@njit(**JIT)
+def law(delta, dist, dist2, ri, rj, reff, meff, vn, vtx, vty, vtz, nx, ny, nz, hist, row, dt, p):
+    """Hertz-Mindlin forces less k_c A, and the rolling torque (protocol: ``dem/contact.py``)."""
+    fn, ftx, fty, ftz = hertz_mindlin(
+        delta, reff, meff, vn, vtx, vty, vtz, nx, ny, nz, hist, row, dt, p[0], p[1], p[2], p[3]
+    )
+    fn = fn - p[4] * contact_area(dist, dist2, ri, rj)
+    return fn, ftx, fty, ftz, p[5] * reff * abs(fn)

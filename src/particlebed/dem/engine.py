@@ -7,11 +7,13 @@ import zipfile
 from dataclasses import asdict
 from math import pi, sqrt
 from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 
-from particlebed.dem import contact_hertz_sjkr, kernels
-from particlebed.dem.config import PackingConfig
+from particlebed.dem import kernels
+from particlebed.dem.config import PackingConfig, unkeyed_fields
+from particlebed.dem.contact import CONTACT_LAWS, get_contact_law, history_flip
 from particlebed.dem.insertion import draw_diameters, place_without_overlap
 from particlebed.dem.neighbors import build_half_list, carry_history, cell_order, chunk_bounds
 from particlebed.dem.result import PourResult
@@ -30,19 +32,23 @@ class PourSimulation:
     in memory (1.4x on a settled 4500-sphere bed, BENCHMARKS.md); ``ids`` holds the insertion
     index of each slot and :meth:`run` returns the packing in insertion order. Pass False to
     keep slot k = the k-th particle placed (tests that follow given particles).
+
+    The contact law is ``config.contact_law``'s (:data:`particlebed.dem.contact.CONTACT_LAWS`);
+    ``contact_law`` takes a law module instead (one not in the registry, from Python; its
+    module name enters the restart fingerprint).
     """
 
     def __init__(
         self,
         config: PackingConfig,
         material: SolidMaterial | None = None,
-        contact_law=contact_hertz_sjkr,
+        contact_law: ModuleType | None = None,
         dt_s: float | None = None,
         sort_particles: bool = True,
     ) -> None:
         self.config = c = config
         self.material = m = material if material is not None else silica()
-        self.law = contact_law
+        self.law = law = contact_law if contact_law is not None else get_contact_law(c.contact_law)
         self.rng = np.random.default_rng(c.seed)
         d_mean = c.diameter_m
         n_total = c.n_particles
@@ -61,18 +67,20 @@ class PourSimulation:
                 "dt", f"{dt_s:g} s", f"<= {dt_max:.3g} s ({c.dt_fraction:g} of the Rayleigh time)"
             )
         self.dt = dt_s if dt_s is not None else dt_max
-        self.kc = cohesion_energy_density(
-            d_mean, c.cohesion_a, c.cohesion_b, c.softening, c.cohesion_rule
-        )
-        args = (self.e_dem, m.poisson_ratio, m.restitution, m.friction)
-        self.p = contact_law.parameters(*args, self.kc)
-        self.p_wall = contact_law.parameters(*args, self.kc if c.wall_cohesion else 0.0)
+        self.kc = 0.0  # J/m^3, as reported: the law's, 0 for a law without cohesion
+        if law.COHESION:
+            self.kc = cohesion_energy_density(
+                d_mean, c.cohesion_a, c.cohesion_b, c.softening, c.cohesion_rule
+            )
+        self.p = law.parameters(c, m, wall=False)
+        self.p_wall = law.parameters(c, m, wall=True)
+        self.flip = history_flip(law)
         self.sort_particles = sort_particles
         self.ids = np.arange(n_total)
         self.x = np.zeros((n_total, 3))
         self.v = np.zeros((n_total, 3))
         self.w = np.zeros((n_total, 3))
-        self.whist = np.zeros((n_total, kernels.N_WALLS, 3))
+        self.whist = np.zeros((n_total, kernels.N_WALLS, law.HISTORY))
         self.n = 0
         self.t = 0.0
         self.step = 0
@@ -89,7 +97,7 @@ class PourSimulation:
         self.tbuf = np.zeros((self.n_chunks, n_total, 3))
         self.start = np.zeros(1, np.int64)
         self.nbr = np.zeros(0, np.int64)
-        self.hist = np.zeros((0, 3))
+        self.hist = np.zeros((0, law.HISTORY))
         self.x_ref = np.zeros((n_total, 3))
         self.bounds = np.zeros(self.n_chunks + 1, np.int64)
         self.reach = np.zeros((self.n_chunks, 2), np.int64)
@@ -129,7 +137,9 @@ class PourSimulation:
         else:
             old_of_new = np.arange(n)
         start, nbr = build_half_list(self.x, self.radius, n, self.skin, lo, hi)
-        self.hist = carry_history(self.start, self.nbr, self.hist, start, nbr, n_old, old_of_new)
+        self.hist = carry_history(
+            self.start, self.nbr, self.hist, start, nbr, n_old, old_of_new, self.flip
+        )
         self.start, self.nbr = start, nbr
         self.bounds = chunk_bounds(start, self.n_chunks)
         self.reach = kernels.chunk_reach(start, nbr, self.bounds)
@@ -199,7 +209,6 @@ class PourSimulation:
             self.p_wall,
             self.box,
             self.dt,
-            c.rolling_friction,
             c.gravity_m_s2,
             0.5 * self.skin,
         )
@@ -307,12 +316,16 @@ class PourSimulation:
     _RUN_CONTROL = ("max_time_s", "max_settle_chunks", "ke_tolerance", "speed_tolerance_m_s")
 
     def _fingerprint(self) -> str:
-        cfg = {k: v for k, v in asdict(self.config).items() if k not in self._RUN_CONTROL}
-        return json.dumps(
-            {"config": cfg, "material": asdict(self.material)},
-            sort_keys=True,
-            default=str,
-        )
+        """The setup a restart file must match: the configuration less its run control, the
+        material, and the contact law. The law enters only when it is not the default
+        (``contact_law`` is left out then: ``dem.config.unkeyed_fields``), so that the restart
+        files of default pours stay valid."""
+        skip = self._RUN_CONTROL + unkeyed_fields(self.config)
+        cfg = {k: v for k, v in asdict(self.config).items() if k not in skip}
+        data = {"config": cfg, "material": asdict(self.material)}
+        if self.law is not CONTACT_LAWS.get(self.config.contact_law):
+            data["contact_law_module"] = self.law.__name__  # a law module given in Python
+        return json.dumps(data, sort_keys=True, default=str)
 
     def save_restart(self, path: str | Path) -> None:
         """Write the full state atomically (a killed run resumes from it)."""
@@ -503,7 +516,8 @@ def pour(
     progress: bool | None = None,
     restart_path: str | Path | None = None,
 ) -> PourResult:
-    """Pour a bed as configured (paper section II.B); see :class:`PourSimulation`."""
+    """Pour a bed as configured (paper section II.B), with ``config.contact_law``; see
+    :class:`PourSimulation`."""
     return PourSimulation(config, material).run(progress=progress, restart_path=restart_path)
 
 

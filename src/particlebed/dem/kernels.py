@@ -9,13 +9,19 @@ touches (``reach``: its particles and their neighbours j > i, which the cell sor
 cell layers beyond its own range), so more chunks cost little. Walls are the planes x = 0,
 x = Lx, y = 0, y = Ly, z = z0 (bottom), all moving with the same vertical velocity when the box
 is shaken.
+
+The contact law (``dem/contact.py``) is a numba function passed in: it gets the geometry and
+kinematics of each touching contact and its history row, and returns the normal and
+tangential forces and the rolling torque; the loop here applies them.
 """
 
+import sys
 from collections import namedtuple
-from math import pi, sqrt
+from math import sqrt
 
 import numpy as np
 from numba import njit, prange
+from numba.core.extending import overload
 
 from particlebed.dem._numba import JIT
 
@@ -27,19 +33,20 @@ FORCE_CHUNKS = 8
 
 #: The state the compiled step loop advances, in place: positions x (m), velocities v (m/s),
 #: angular velocities w (rad/s), radius (m), mass (kg), inertia (kg m^2), the number n of
-#: particles in the box, the CSR half neighbour list (start, nbr) with its shear history hist
-#: (m), the list's chunk bounds (FORCE_CHUNKS + 1), the buffer rows each chunk writes (reach)
-#: and holds now (valid), the per-chunk force (N) and torque (N m) buffers fbuf, tbuf, the wall
-#: shear history whist (m) and the positions x_ref at the last list build (m). The fields are
-#: :class:`PourSimulation`'s attributes of the same names.
+#: particles in the box, the CSR half neighbour list (start, nbr) with its contact history
+#: hist (pairs x the law's HISTORY floats), the list's chunk bounds (FORCE_CHUNKS + 1), the
+#: buffer rows each chunk writes (reach) and holds now (valid), the per-chunk force (N) and
+#: torque (N m) buffers fbuf, tbuf, the wall contact history whist (n x N_WALLS x HISTORY) and
+#: the positions x_ref at the last list build (m). The fields are :class:`PourSimulation`'s
+#: attributes of the same names.
 State = namedtuple(
     "State",
     "x v w radius mass inertia n start nbr hist bounds reach valid fbuf tbuf whist x_ref",
 )
 #: Constants of the step loop: contact-law parameters for pairs (p) and walls (p_wall), box
-#: edges (m), time step dt (s), rolling friction coefficient, gravity (m/s^2) and the
-#: displacement since the last list build that ends the loop for a rebuild (m).
-Params = namedtuple("Params", "p p_wall box dt rolling gravity max_displacement")
+#: edges (m), time step dt (s), gravity (m/s^2) and the displacement since the last list
+#: build that ends the loop for a rebuild (m).
+Params = namedtuple("Params", "p p_wall box dt gravity max_displacement")
 
 
 @njit(inline="always", **JIT)
@@ -48,20 +55,64 @@ def _cross(ax, ay, az, bx, by, bz):
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
+def apply_law(law, delta, dist, dist2, ri, rj, reff, meff, vn, vtx, vty, vtz, nx, ny, nz, hist,
+              row, dt, p):  # fmt: skip
+    """``law(delta, ..., p)``, the contact law passed to the kernels (``dem/contact.py``), with
+    its code inlined where it is called (:func:`_inline_law`); compiled code only."""
+    raise NotImplementedError("apply_law runs in numba-compiled code only")
+
+
+@overload(apply_law, inline="always")
+def _inline_law(law, delta, dist, dist2, ri, rj, reff, meff, vn, vtx, vty, vtz, nx, ny, nz,
+                hist, row, dt, p):  # fmt: skip
+    """The law passed in (a numba dispatcher), inlined at numba's IR level as if its code
+    were written in the force loop. Left to LLVM's inliner, a law the size of ``hertz_sjkr``
+    (contact area, history and rolling torque its own) stayed a call: 12 % of the 1-thread
+    throughput of a pour."""
+    target = njit(inline="always", **JIT)(law.dispatcher.py_func)
+
+    def impl(law, delta, dist, dist2, ri, rj, reff, meff, vn, vtx, vty, vtz, nx, ny, nz, hist,
+             row, dt, p):  # fmt: skip
+        return target(
+            delta, dist, dist2, ri, rj, reff, meff, vn, vtx, vty, vtz, nx, ny, nz, hist, row, dt, p
+        )
+
+    return impl
+
+
+def clear_history(law, hist, row):
+    """Zero row ``row`` of ``hist``, the ``HISTORY`` floats of contact law ``law`` (a contact
+    opened); compiled code only."""
+    raise NotImplementedError("clear_history runs in numba-compiled code only")
+
+
+@overload(clear_history, inline="always")
+def _clear_history(law, hist, row):
+    """The law module's ``HISTORY`` as a constant: straight stores. A loop over
+    ``hist.shape[1]`` in this hot path (most listed pairs do not touch) cost 30 % of the
+    throughput; it is the fallback for a law function outside a law module."""
+    module = sys.modules.get(law.dispatcher.py_func.__module__)
+    n_hist = getattr(module, "HISTORY", None)
+    if n_hist is None:
+
+        def impl(law, hist, row):
+            for q in range(hist.shape[1]):
+                hist[row, q] = 0.0
+
+        return impl
+
+    def impl(law, hist, row):
+        for q in range(n_hist):
+            hist[row, q] = 0.0
+
+    return impl
+
+
 @njit(inline="always", **JIT)
-def _tangential(vx, vy, vz, vn, nx, ny, nz, wx, wy, wz, h0, h1, h2):
-    """Relative tangential velocity v_t = v_rel - v_n n - (sum c w) x n, and the stored shear
-    projected onto the current tangent plane."""
+def _tangential(vx, vy, vz, vn, nx, ny, nz, wx, wy, wz):
+    """Relative tangential velocity v_t = v_rel - v_n n - (sum c w) x n."""
     cx, cy, cz = _cross(wx, wy, wz, nx, ny, nz)
-    sh = h0 * nx + h1 * ny + h2 * nz
-    return (
-        vx - vn * nx - cx,
-        vy - vn * ny - cy,
-        vz - vn * nz - cz,
-        h0 - sh * nx,
-        h1 - sh * ny,
-        h2 - sh * nz,
-    )
+    return vx - vn * nx - cx, vy - vn * ny - cy, vz - vn * nz - cz
 
 
 @njit(parallel=True, **JIT)
@@ -88,17 +139,21 @@ def compute_forces(
     v_wall_z,
     whist,
     dt,
-    rolling,
 ):
     """Accumulate contact forces and torques of the first ``n`` particles into the buffers.
 
     Chunk c holds particles ``bounds[c]:bounds[c + 1]`` with their pairs and walls and writes
     rows ``reach[c, 0]:reach[c, 1]`` of its buffers (:func:`chunk_reach`); ``valid`` gets the
-    rows written, which the integrator sums. ``hist`` (pairs x 3) and ``whist`` (n x 5 x 3)
-    hold the tangential shear displacements and are updated in place; they are zeroed when a
-    contact opens.
+    rows written, which the integrator sums. ``law(...)`` (``dem/contact.py``) gives each
+    touching contact's forces with constants ``p`` (pairs) or ``p_wall``. ``hist`` (pairs x
+    H) and ``whist`` (n x 5 x H) hold the law's H floats of history per contact, updated in
+    place by the law; they are zeroed when a contact opens. The rolling torque the law
+    returns acts between particles only.
     """
     n_chunks = bounds.size - 1
+    n_hist = hist.shape[1]
+    # row i N_WALLS + k: particle i on wall k (one view for the call, none per particle)
+    wall_hist = whist.reshape((whist.shape[0] * N_WALLS, n_hist))
     for c in prange(n_chunks):
         fb = fbuf[c]
         tb = tbuf[c]
@@ -118,9 +173,7 @@ def compute_forces(
                 rsum = ri + radius[j]
                 r2 = rx * rx + ry * ry + rz * rz
                 if r2 >= rsum * rsum:
-                    hist[s, 0] = 0.0
-                    hist[s, 1] = 0.0
-                    hist[s, 2] = 0.0
+                    clear_history(law, hist, s)
                     continue
                 r = sqrt(r2)
                 rj = radius[j]
@@ -128,10 +181,6 @@ def compute_forces(
                 delta = rsum - r
                 reff = ri * rj / rsum
                 meff = mass[i] * mass[j] / (mass[i] + mass[j])
-                # SJKR: area of the circle where the two spheres intersect
-                area = (
-                    -pi / 4.0 * (r - ri - rj) * (r + ri - rj) * (r - ri + rj) * (r + ri + rj) / r2
-                )
                 vx = v[i, 0] - v[j, 0]
                 vy = v[i, 1] - v[j, 1]
                 vz = v[i, 2] - v[j, 2]
@@ -141,15 +190,28 @@ def compute_forces(
                 wx = ci * w[i, 0] + cj * w[j, 0]
                 wy = ci * w[i, 1] + cj * w[j, 1]
                 wz = ci * w[i, 2] + cj * w[j, 2]
-                vtx, vty, vtz, shx, shy, shz = _tangential(
-                    vx, vy, vz, vn, nx, ny, nz, wx, wy, wz, hist[s, 0], hist[s, 1], hist[s, 2]
+                vtx, vty, vtz = _tangential(vx, vy, vz, vn, nx, ny, nz, wx, wy, wz)
+                fn, ftx, fty, ftz, roll = apply_law(
+                    law,
+                    delta,
+                    r,
+                    r2,
+                    ri,
+                    rj,
+                    reff,
+                    meff,
+                    vn,
+                    vtx,
+                    vty,
+                    vtz,
+                    nx,
+                    ny,
+                    nz,
+                    hist,
+                    s,
+                    dt,
+                    p,
                 )
-                fn, ftx, fty, ftz, shx, shy, shz = law(
-                    delta, reff, meff, area, vn, vtx, vty, vtz, shx, shy, shz, dt, p
-                )
-                hist[s, 0] = shx
-                hist[s, 1] = shy
-                hist[s, 2] = shz
                 fx = fn * nx + ftx
                 fy = fn * ny + fty
                 fz = fn * nz + ftz
@@ -167,8 +229,8 @@ def compute_forces(
                 tb[j, 0] -= cj * tx
                 tb[j, 1] -= cj * ty
                 tb[j, 2] -= cj * tz
-                if rolling > 0.0:
-                    _rolling(i, j, w, tb, rolling * reff * abs(fn))
+                if roll > 0.0:
+                    _rolling(i, j, w, tb, roll)
         # walls, for the particles of this chunk
         for i in range(bounds[c], bounds[c + 1]):
             ri = radius[i]
@@ -183,9 +245,7 @@ def compute_forces(
                 else:
                     h, sign = x[i, 2] - z_bottom, 1.0
                 if h >= ri:
-                    whist[i, k, 0] = 0.0
-                    whist[i, k, 1] = 0.0
-                    whist[i, k, 2] = 0.0
+                    clear_history(law, wall_hist, i * N_WALLS + k)
                     continue
                 delta = ri - h
                 nx = ny = nz = 0.0
@@ -195,34 +255,17 @@ def compute_forces(
                     ny = sign
                 else:
                     nz = sign
-                area = pi * (ri * ri - h * h)
                 vx = v[i, 0]
                 vy = v[i, 1]
                 vz = v[i, 2] - v_wall_z
                 vn = vx * nx + vy * ny + vz * nz
                 ci = ri - delta
                 wx, wy, wz = ci * w[i, 0], ci * w[i, 1], ci * w[i, 2]
-                vtx, vty, vtz, shx, shy, shz = _tangential(
-                    vx,
-                    vy,
-                    vz,
-                    vn,
-                    nx,
-                    ny,
-                    nz,
-                    wx,
-                    wy,
-                    wz,
-                    whist[i, k, 0],
-                    whist[i, k, 1],
-                    whist[i, k, 2],
-                )
-                fn, ftx, fty, ftz, shx, shy, shz = law(
-                    delta, ri, mass[i], area, vn, vtx, vty, vtz, shx, shy, shz, dt, p_wall
-                )
-                whist[i, k, 0] = shx
-                whist[i, k, 1] = shy
-                whist[i, k, 2] = shz
+                vtx, vty, vtz = _tangential(vx, vy, vz, vn, nx, ny, nz, wx, wy, wz)
+                fn, ftx, fty, ftz, _ = apply_law(
+                    law, delta, h, h * h, ri, 0.0, ri, mass[i], vn, vtx, vty, vtz, nx, ny, nz,
+                    wall_hist, i * N_WALLS + k, dt, p_wall,
+                )  # fmt: skip
                 fb[i, 0] += fn * nx + ftx
                 fb[i, 1] += fn * ny + fty
                 fb[i, 2] += fn * nz + ftz
@@ -362,7 +405,6 @@ def forces(s, law, prm, z_bottom, v_wall_z):
         v_wall_z,
         s.whist,
         prm.dt,
-        prm.rolling,
     )
 
 

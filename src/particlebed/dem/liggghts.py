@@ -1,9 +1,11 @@
 """Scale-out and side-by-side path: the same pour run by LIGGGHTS 3.8 (Debian package).
 
-:func:`write_deck` turns a :class:`PackingConfig` into a LIGGGHTS input (``gran model hertz
-tangential history cohesion sjkr``, walls, stream insertion through the top plane, settling
-loop on KE/(N m g D)); :func:`pour_liggghts`, an engine adapter with the numba engine's
-signature (``particlebed.dem.ENGINES``), runs it with mpirun and returns the final dump as a
+:func:`write_deck` turns a :class:`PackingConfig` into a LIGGGHTS input (the contact law's
+``pair_style gran`` model, :data:`MODELS`: ``hertz tangential history cohesion sjkr`` for the
+default law; walls, stream insertion through the top plane, settling loop on KE/(N m g D)); a
+contact law LIGGGHTS cannot express is refused before anything is written or run.
+:func:`pour_liggghts`, an engine adapter with the numba engine's signature
+(``particlebed.dem.ENGINES``), runs it with mpirun and returns the final dump as a
 :class:`PourResult`. ``particlebed.packing.make_packing(..., engine="liggghts")`` analyses it
 and writes the same outputs as for the numba engine.
 """
@@ -16,15 +18,40 @@ from math import pi
 from pathlib import Path
 
 from particlebed.dem.config import PackingConfig
+from particlebed.dem.contact_linear import characteristic_velocity
 from particlebed.dem.result import PourResult
 from particlebed.dem.scaling import COHESION_RULES, rayleigh_time
 from particlebed.errors import ParameterError
 from particlebed.physics.solid import SolidMaterial, silica
 
+#: The LIGGGHTS 3.8 ``pair_style gran`` model of each contact law it can express
+#: (``PackingConfig.contact_law``; the walls take the same model, without ``cohesion sjkr``
+#: when ``wall_cohesion`` is off). Another law is refused.
+MODELS = {
+    "hertz_sjkr": "model hertz tangential history cohesion sjkr",
+    "hertz": "model hertz tangential history",
+    "linear": "model hooke tangential history",
+}
+
+
+def contact_model(config: PackingConfig) -> tuple[str, str]:
+    """(pair model, wall model) of ``config.contact_law`` for the deck; a law without a
+    LIGGGHTS model is refused with :class:`ParameterError`."""
+    law = config.contact_law
+    if law not in MODELS:
+        raise ParameterError(
+            "contact_law", law, " or ".join(MODELS) + " with the liggghts engine (or engine numba)"
+        )
+    pair = MODELS[law]
+    wall = pair if config.wall_cohesion else pair.replace(" cohesion sjkr", "")
+    return pair, wall
+
 
 def write_deck(config: PackingConfig, material: SolidMaterial, folder: Path) -> Path:
-    """Write ``in.particlebed`` and the insertion face STL into ``folder``."""
+    """Write ``in.particlebed`` and the insertion face STL into ``folder``, with the contact
+    law's model (:func:`contact_model`; a law LIGGGHTS cannot express is refused first)."""
     c, m = config, material
+    pair, wall = contact_model(c)
     d = c.diameter_m
     lx, ly, lz = (v * d for v in c.box_D)
     e_dem = m.youngs_modulus_Pa / c.softening
@@ -41,6 +68,14 @@ def write_deck(config: PackingConfig, material: SolidMaterial, folder: Path) -> 
     n_fill = int((t_ins + t_fall) / dt) + 1
     n_chunk = int(2 * (d / g) ** 0.5 / dt) + 1
     mp = m.density_kg_m3 * vp
+    law_properties = ""  # what the contact law's model reads besides the four above
+    if "cohesion sjkr" in pair:
+        law_properties = (
+            f"fix m5 all property/global cohesionEnergyDensity peratomtypepair 1 {kc}\n"
+        )
+    elif "hooke" in pair:
+        v_char = characteristic_velocity(c)
+        law_properties = f"fix m5 all property/global characteristicVelocity scalar {v_char}\n"
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "face.stl").write_text(
         "solid face\n"
@@ -54,7 +89,6 @@ def write_deck(config: PackingConfig, material: SolidMaterial, folder: Path) -> 
         )
         + "endsolid face\n"
     )
-    wall = "model hertz tangential history" + (" cohesion sjkr" if c.wall_cohesion else "")
     radius = (
         f"radius constant {d / 2}"
         if c.diameter_std_m <= 0
@@ -77,8 +111,7 @@ fix m1 all property/global youngsModulus peratomtype {e_dem}
 fix m2 all property/global poissonsRatio peratomtype {m.poisson_ratio}
 fix m3 all property/global coefficientRestitution peratomtypepair 1 {m.restitution}
 fix m4 all property/global coefficientFriction peratomtypepair 1 {m.friction}
-fix m5 all property/global cohesionEnergyDensity peratomtypepair 1 {kc}
-pair_style gran model hertz tangential history cohesion sjkr
+{law_properties}pair_style gran {pair}
 pair_coeff * *
 timestep {dt}
 fix gravi all gravity {g} vector 0.0 0.0 -1.0
@@ -137,6 +170,7 @@ def pour_liggghts(
     accepted for the common signature; LIGGGHTS writes its own log."""
     from particlebed.io.packing import read_dump
 
+    contact_model(config)  # a law LIGGGHTS cannot express: refused before anything is run
     exe = shutil.which("liggghts")
     if exe is None:
         raise ParameterError(

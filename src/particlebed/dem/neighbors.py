@@ -99,15 +99,18 @@ def cell_order(x, n, lo, hi, cell):
 
 
 @njit(**JIT)
-def carry_history(old_start, old_nbr, old_hist, new_start, new_nbr, n_old, old_of_new):
-    """Shear history of the new list, copied from the old list where a pair was present.
+def carry_history(old_start, old_nbr, old_hist, new_start, new_nbr, n_old, old_of_new, flip):
+    """Contact history of the new list, copied from the old list where a pair was present.
 
     ``old_of_new[k]`` is the old index of the particle now at k (particles were reordered);
-    indices >= ``n_old`` are new particles without history. A pair whose order flipped gets
-    the opposite shear (it is stored as the displacement of the lower index).
+    indices >= ``n_old`` are new particles without history. A pair's history is stored for the
+    lower index: where a pair's order flipped, history float q is multiplied by ``flip[q]``
+    (-1 for a quantity of i relative to j, as the shear displacement; the contact law's
+    ``HISTORY_FLIP``, ``dem/contact.py``).
     """
     n = new_start.size - 1
-    hist = np.zeros((new_nbr.size, 3))
+    n_hist = old_hist.shape[1]
+    hist = np.zeros((new_nbr.size, n_hist))
     for i in range(n):
         oi = old_of_new[i]
         if oi >= n_old:
@@ -116,12 +119,11 @@ def carry_history(old_start, old_nbr, old_hist, new_start, new_nbr, n_old, old_o
             oj = old_of_new[new_nbr[s]]
             if oj >= n_old:
                 continue
-            a, b, sign = (oi, oj, 1.0) if oi < oj else (oj, oi, -1.0)
+            a, b, flipped = (oi, oj, False) if oi < oj else (oj, oi, True)
             for t in range(old_start[a], old_start[a + 1]):  # rows are short (about 7 entries)
                 if old_nbr[t] == b:
-                    hist[s, 0] = sign * old_hist[t, 0]
-                    hist[s, 1] = sign * old_hist[t, 1]
-                    hist[s, 2] = sign * old_hist[t, 2]
+                    for q in range(n_hist):
+                        hist[s, q] = flip[q] * old_hist[t, q] if flipped else old_hist[t, q]
                     break
     return hist
 
