@@ -114,6 +114,7 @@ def test_the_core_the_forked_copy_frees_gets_its_work_once(monkeypatch, tmp_path
     import threading
 
     from particlebed.conduction import mesh as M
+    from particlebed.conduction import mesh_process
     from particlebed.conduction.geometry import lattice_cube
     from particlebed.physics.solid import silica
 
@@ -142,7 +143,7 @@ def test_the_core_the_forked_copy_frees_gets_its_work_once(monkeypatch, tmp_path
         threading.Event().wait(0.01)
     lines = done.read_text().splitlines()
     assert len(lines) > 10 and len(set(lines)) == 1 and lines[0] != str(os.getpid())
-    assert calls == [(False, len(lines))] and M._when_a_core_frees is None
+    assert calls == [(False, len(lines))] and mesh_process._when_a_core_frees is None
     assert np.array_equal(with_hook.tets, M.build_mesh(geom, res, processes=2).tets)
     assert len(calls) == 1
 
@@ -333,14 +334,43 @@ def test_split_cube_whose_booleans_fail_is_meshed_whole(monkeypatch, capsys):
     """A boolean of the upper half of the split cube (in the forked copy) failing in
     OpenCASCADE does not end the mesh: the cube is meshed whole, and the copy's message is
     what stderr says (also when the copy has ended before the lower half hands over)."""
-    from particlebed.conduction import mesh as M
+    from particlebed.conduction import mesh_caps
 
-    model = M._subgrid_model
+    model = mesh_caps._subgrid_model
 
     def fragile(g, caps, glue=True, z_range=None):
         if z_range is not None and z_range[0] > 0.0:  # the upper half
             raise Exception("OpenCASCADE exception")  # what gmsh raises
         return model(g, caps, glue, z_range)
 
-    monkeypatch.setattr(M, "_subgrid_model", fragile)
+    monkeypatch.setattr(mesh_caps, "_subgrid_model", fragile)
     _meshed_whole_instead(monkeypatch, capsys, "booleans failed: OpenCASCADE exception)")
+
+
+def test_compiled_kernels_run_on_openmp_so_the_mesher_can_fork():
+    """particlebed picks numba's OpenMP layer before any kernel runs: with numba's default it
+    takes TBB wherever libtbb is installed (LIGGGHTS brings it), and TBB's fork handler waits
+    for its workers forever, which hung the mesher's fork after a solve. A layer the user set
+    is kept."""
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import numba, particlebed.conduction\n"
+        "@numba.njit(parallel=True)\n"
+        "def total(n):\n"
+        "    s = 0.0\n"
+        "    for i in numba.prange(n):\n"
+        "        s += i\n"
+        "    return s\n"
+        "total(1000)\n"
+        "print(numba.threading_layer())\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_THREADING_LAYER"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "omp"
+    env["NUMBA_THREADING_LAYER"] = "workqueue"
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.stdout.strip() == "workqueue", out.stderr

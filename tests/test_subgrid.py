@@ -139,7 +139,7 @@ def test_contacts_option_reaches_the_result():
 def test_neck_share_of_a_cap_cut_by_a_cube_face():
     """A neck inside the cube keeps its whole constriction even where a face cuts its caps;
     on a face it is half inside, on an edge a quarter, outside none."""
-    from particlebed.conduction.mesh import _disk_fraction
+    from particlebed.conduction.mesh_caps import _disk_fraction
 
     u = np.array([1.0, 0.0, 0.0])
     assert _disk_fraction(np.array([0.5, 0.5, 0.5]), u, 0.01, 1.0) == 1.0
@@ -194,11 +194,12 @@ def _subgrid_volumes(geom, glue: bool) -> tuple[list[int], np.ndarray]:
     import gmsh
 
     from particlebed.conduction import mesh as M
+    from particlebed.conduction import mesh_caps
 
     M._init_gmsh(False, 1)
     gmsh.model.add("glue")
     try:
-        M._subgrid_model(geom, M._contact_caps(geom, MeshResolution()), glue=glue)
+        mesh_caps._subgrid_model(geom, M._contact_caps(geom, MeshResolution()), glue=glue)
         counts = [len(gmsh.model.getEntities(d)) for d in range(4)]
         vols = np.sort([gmsh.model.occ.getMass(3, t) for _, t in gmsh.model.getEntities(3)])
     finally:
@@ -221,15 +222,16 @@ def test_a_failed_glue_check_meshes_without_glue(monkeypatch, capsys):
     import gmsh
 
     from particlebed.conduction import mesh as M
+    from particlebed.conduction import mesh_caps
 
     geom = lattice_cube("sc", 1.0, None, 1, neck=0.05)
     res = MeshResolution(far_size_D=0.3, gas_size_D=None, cap_film_factor=0.6)
     normal = build_mesh(geom, res)
 
     def fail(*_):
-        raise M._GlueFailed("test")
+        raise mesh_caps._GlueFailed("test")
 
-    monkeypatch.setattr(M, "_check_capped", fail)
+    monkeypatch.setattr(mesh_caps, "_check_capped", fail)
     again = build_mesh(geom, res)
     assert "again without glue" in capsys.readouterr().err
     assert again.n_elements == pytest.approx(normal.n_elements, rel=0.01)
@@ -241,7 +243,7 @@ def test_a_failed_glue_check_meshes_without_glue(monkeypatch, capsys):
     try:
         sph = gmsh.model.occ.addSphere(0, 0, 0, 0.5)
         gmsh.model.occ.synchronize()
-        with pytest.raises(M._GlueFailed):
-            M._check_capped([(3, sph)], 0.5, [0.15])
+        with pytest.raises(mesh_caps._GlueFailed):
+            mesh_caps._check_capped([(3, sph)], 0.5, [0.15])
     finally:
         gmsh.model.remove()

@@ -17,9 +17,21 @@ Layers, imported in one direction only (docs/architecture.md, tests/test_archite
 All quantities are SI inside the package; field names carry their unit.
 """
 
+import os as _os
+import sys as _sys
+
 from particlebed.errors import ParameterError
 
 __version__ = "0.1.0"
+
+# numba's threading layer, for every compiled kernel of the package (DEM, FEM, network):
+# OpenMP, chosen before the first parallel kernel runs. With its default, numba takes TBB
+# wherever libtbb is installed (LIGGGHTS and ParaView bring it), and TBB's fork handler then
+# waits for its workers forever: the mesher's fork (conduction/mesh_process.py) hung after a
+# cube had been solved. A layer the user chose (NUMBA_THREADING_LAYER) is kept.
+_os.environ.setdefault("NUMBA_THREADING_LAYER", "omp")
+if "numba" in _sys.modules and _sys.modules["numba"].config.THREADING_LAYER == "default":
+    _sys.modules["numba"].config.THREADING_LAYER = "omp"
 
 #: The main entry points, importable from the top level (``from particlebed import
 #: conductivity``); each is loaded on first use, so ``import particlebed`` stays light.

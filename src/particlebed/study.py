@@ -567,6 +567,7 @@ def _run_study(study, dem_config, out_dir, progress, packing_progress, services)
 
             suffix = f"{d * 1e6:.4g}um_s{seed}{_cube_suffix(k)}"
             mesh_path = out / f"mesh_{structure}_{suffix}.npz"
+
             # the mesh (reloaded if a killed run left it for this key), then the conditions
             # still missing, each case written as soon as it is solved: conduction's pipeline
             def say_cube(line: str) -> None:
@@ -1106,3 +1107,35 @@ def cube_statistics(rows: list[dict]) -> list[dict]:
         single=float("nan"),
         combine={"flux_imbalance": max, "n_elements": sum},
     )
+
+
+def config_json_schema() -> dict:
+    """JSON Schema (draft 2020-12) of a config file: its sections [conditions], [bed],
+    [conduction] and [dem] with every key some command reads there (``config.SECTION_KEYS``),
+    each with its type, default, SI unit (``x-unit``) and range (for bare numbers; text with
+    units is accepted and checked when read). For editors: ``particlebed schema``."""
+    from particlebed.config import SECTION_KEYS, BedGeometry, Conditions
+    from particlebed.dem.config import PackingConfig
+    from particlebed.schema import json_schema
+
+    sources = {
+        "conditions": (StudyConfig, Conditions, BedGeometry),
+        "bed": (StudyConfig, Conditions, BedGeometry),
+        "conduction": (StudyConfig,),
+        "dem": (PackingConfig,),
+    }
+    sections = {}
+    for name, classes in sources.items():
+        props: dict = {}
+        for cls in classes:
+            for key, entry in json_schema(cls)["properties"].items():
+                if key in SECTION_KEYS[name]:
+                    props.setdefault(key, entry)
+        sections[name] = {"type": "object", "properties": props, "additionalProperties": False}
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "particlebed config (TOML)",
+        "type": "object",
+        "properties": sections,
+        "additionalProperties": False,
+    }

@@ -4,6 +4,7 @@ import argparse
 import sys
 from typing import Any
 
+from particlebed.errors import ParameterError
 from particlebed.io.atomic import to_json
 
 
@@ -141,3 +142,26 @@ def add_solver_option(p: argparse.ArgumentParser, choices: tuple[str, ...], defa
 def add_json_option(p: argparse.ArgumentParser, help: str = "print one JSON object") -> None:
     """--json."""
     p.add_argument("--json", action="store_true", help=help)
+
+
+def given(args: argparse.Namespace, parser_defaults: dict[str, Any], name: str) -> bool:
+    """Whether option ``name`` (its dest) was given a value other than its default."""
+    return getattr(args, name, None) not in (None, False, parser_defaults.get(name))
+
+
+def refuse_inapplicable(
+    args: argparse.Namespace, parser_defaults: dict[str, Any], names: tuple[str, ...], allowed: str
+) -> None:
+    """One line naming the first of the options ``names`` (dests) that was given although it
+    does not apply (``allowed`` says when it does): an option that does not apply is refused,
+    never silently dropped."""
+    for name in names:
+        if given(args, parser_defaults, name):
+            value = getattr(args, name)
+            shown = " ".join(value) if isinstance(value, list) else value
+            raise ParameterError("--" + name.replace("_", "-"), shown, allowed)
+
+
+def option_defaults(p: argparse.ArgumentParser) -> dict[str, Any]:
+    """The defaults of every option of ``p``, by dest."""
+    return {a.dest: a.default for a in p._actions if a.dest != "help"}

@@ -14,6 +14,8 @@ from particlebed.cli.common import (  # noqa: F401 - CONTACT_CHOICES, CONTACTS_H
     add_solver_option,
     emit,
     grid_from,
+    option_defaults,
+    refuse_inapplicable,
 )
 from particlebed.errors import ParameterError
 from particlebed.units import (
@@ -97,6 +99,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     add_json_option(p)
     p.set_defaults(func=run)
+    p.set_defaults(option_defaults=option_defaults(p))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -105,6 +108,7 @@ def run(args: argparse.Namespace) -> int:
     from particlebed.conduction import solve_cube
     from particlebed.conduction.api import check_cubes
 
+    _refuse_inapplicable(args)
     n_cubes = check_cubes(parse_integer(args.cubes, "cubes"))
     if n_cubes > 1:
         if args.lattice:  # a lattice cell is exact: refused
@@ -232,6 +236,40 @@ def _cube_options(args: argparse.Namespace, **geometry):
         contacts=args.contacts,
         solver=args.solver,
     )
+
+
+#: Options of a lattice cube only, of a packing's cube only, of verification mode only, and
+#: of the physical (gas) mode only, by dest.
+LATTICE_ONLY = ("diameter", "cells", "gap", "volume_fraction")
+PACKING_ONLY = ("centre",)
+VERIFICATION_ONLY = ("interface_resistance", "no_kapitza")
+PHYSICAL_ONLY = ("temperature", "pressure", "gas", "gas_model", "vacuum")
+
+
+def _refuse_inapplicable(args: argparse.Namespace) -> None:
+    """Every given option applies to the chosen input, or it is refused in one line."""
+    defaults = getattr(args, "option_defaults", {})
+    if args.lattice is None:
+        refuse_inapplicable(args, defaults, LATTICE_ONLY, "only with --structure (a lattice)")
+    else:
+        refuse_inapplicable(
+            args, defaults, PACKING_ONLY, "only with a packing (a lattice cell has its place)"
+        )
+    if args.ks is not None or args.kg is not None:
+        refuse_inapplicable(
+            args,
+            defaults,
+            PHYSICAL_ONLY,
+            "none with --ks/--kg (fixed conductivities: no gas, temperature or pressure)",
+        )
+    else:
+        refuse_inapplicable(
+            args, defaults, VERIFICATION_ONLY, "only with --ks and --kg (verification mode)"
+        )
+    if args.no_kapitza and args.interface_resistance is not None:
+        raise ParameterError(
+            "--interface-resistance", args.interface_resistance, "none with --no-kapitza"
+        )
 
 
 def _packing_source(args: argparse.Namespace) -> str | None:

@@ -11,7 +11,17 @@ from particlebed import __version__
 from particlebed.errors import MeshError, ParameterError, SolverError
 
 # Subcommand modules, each with add_parser(subparsers) and run(args) -> int.
-SUBCOMMANDS = ("props", "model", "pack", "conductivity", "network", "run", "thw", "calibrate")
+SUBCOMMANDS = (
+    "props",
+    "model",
+    "pack",
+    "conductivity",
+    "network",
+    "run",
+    "thw",
+    "calibrate",
+    "schema",
+)
 
 
 class _Parser(argparse.ArgumentParser):

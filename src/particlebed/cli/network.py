@@ -9,6 +9,7 @@ from particlebed.cli.common import (
     add_solver_option,
     emit,
     grid_from,
+    option_defaults,
 )
 from particlebed.errors import ParameterError
 from particlebed.units import (
@@ -79,6 +80,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", help="folder for results.json, results.csv, network.vtp, profiles.png")
     add_json_option(p, "print the result as JSON")
     p.set_defaults(func=run)
+    p.set_defaults(option_defaults=option_defaults(p))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -149,7 +151,15 @@ def _source(args: argparse.Namespace):
             "structure", "none or both", "one of PACKING or --structure sc|bcc|fcc"
         )
     if args.structure is None:
+        from particlebed.cli.common import refuse_inapplicable
         from particlebed.io.paths import check_input_file
+
+        refuse_inapplicable(
+            args,
+            getattr(args, "option_defaults", {}),
+            ("diameter", "cells"),
+            "only with --structure (a lattice block)",
+        )
 
         check_input_file(args.packing_file, "packing")
         return args.packing_file

@@ -193,17 +193,27 @@ def _graze_score(x: np.ndarray, r: np.ndarray, contact_points: np.ndarray, lo, h
     return score
 
 
+@dataclass(frozen=True)
+class CutTolerances:
+    """How :func:`cube_from_packing` treats near contacts (all in D): spheres closer than
+    ``contact_tolerance_D`` touch (they get a neck); the others are kept at least ``min_gap_D``
+    apart; the cube is shifted by up to ``max_shift_D`` along each axis so that its faces keep
+    ``graze_D`` off the spheres' surfaces."""
+
+    contact_tolerance_D: float = 1e-3
+    min_gap_D: float = 0.005
+    max_shift_D: float = 0.1
+    graze_D: float = 0.01
+
+
 def cube_from_packing(
     packing: Packing,
     material: SolidMaterial,
     edge_D: float = 4.0,
     centre_m: tuple[float, float, float] | None = None,
     neck: str | float = "jkr",
-    contact_tolerance_D: float = 1e-3,
-    min_gap_D: float = 0.005,
-    max_shift_D: float = 0.1,
-    graze_D: float = 0.01,
     wall_margin_D: float = 2.0,
+    tolerances: "CutTolerances | None" = None,
 ) -> CubeGeometry:
     """Cut the conduction cube out of ``packing`` (paper Fig. 3a).
 
@@ -211,9 +221,15 @@ def cube_from_packing(
     height between ``wall_margin_D`` above the floor and ``wall_margin_D`` below the free surface.
     :func:`cube_centres` places several non-overlapping cubes in the same region.
     ``neck`` is ``"jkr"`` (zero-load JKR radius at the real modulus), ``"dem"`` (the geometric
-    intersection left by the DEM) or a number (neck radius / R).
+    intersection left by the DEM) or a number (neck radius / R). ``tolerances``: how close
+    spheres touch, how far apart the others are kept and how the cube is shifted off grazing
+    spheres (:class:`CutTolerances`).
     """
     from particlebed.structure.analysis import free_surface_height
+
+    tol = CutTolerances() if tolerances is None else tolerances
+    contact_tolerance_D, min_gap_D = tol.contact_tolerance_D, tol.min_gap_D
+    max_shift_D, graze_D = tol.max_shift_D, tol.graze_D
 
     d = packing.mean_diameter_m
     x = packing.positions_m / d

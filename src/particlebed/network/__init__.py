@@ -7,9 +7,9 @@ from the tabulated near-contact problem ``network/inner.py``, the sphere's body)
 Laplacian between two isothermal plates solved directly or by AMG (``network/solver.py``),
 k_eff per direction, for the whole bed and its bulk, and profiles (``network/api.py``).
 
-    from particlebed.network import network_conductivity
-    r = network_conductivity("pack_330um/packing.csv", "silica", "N2", 300.15, (2666.4, 101325.0),
-                             directions="xyz")
+    from particlebed.network import ConditionGrid, NetworkOptions, network_conductivity
+    grid = ConditionGrid(pressures_Pa=["20torr", "760torr"])
+    r = network_conductivity("pack_330um/packing.csv", grid, NetworkOptions(directions="xyz"))
     [(c.direction, c.k_sg_W_mK, c.k_sg_bulk_W_mK) for c in r.cases]
 
 It imports base, physics, structure and io (to read a packing file), never conduction or dem
@@ -26,10 +26,14 @@ from particlebed.network.api import (
     network_conductivity,
     pair_geometry,
 )
+from particlebed.network.options import NetworkOptions
+from particlebed.physics.conditions import ConditionGrid
 
 __all__ = [
+    "ConditionGrid",
     "NetworkCase",
     "NetworkFields",
+    "NetworkOptions",
     "NetworkProfile",
     "NetworkResult",
     "estimate_memory_bytes",

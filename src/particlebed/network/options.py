@@ -24,7 +24,7 @@ def _as_is(value, parameter: str):
 
 
 def _directions(value, parameter: str) -> tuple[str, ...]:
-    """"x", "xz", "x,z" or a sequence of names."""
+    """Directions as "x", "xz", "x,z" or a sequence of names."""
     dirs = tuple(value.replace(",", "")) if isinstance(value, str) else tuple(value)
     if not dirs:
         raise ParameterError("direction", "none", "x, y or z")

@@ -1,0 +1,100 @@
+"""Every option of `conductivity` and `network` either applies to the chosen input or is
+refused in one line naming it: the options are enumerated from the argparse definitions, so
+that a new option fails here until it is classified."""
+
+import pytest
+
+from particlebed.cli.main import build_parser, main
+
+#: Every option of each command, by the inputs it applies to: "any" (every input), "lattice"
+#: (--structure only), "packing" (a packing file only), "physical" (not with --ks/--kg) and
+#: "verification" (only with --ks/--kg); "source": the options that choose the input.
+CLASSES = {
+    "conductivity": {
+        "source": ("packing_file", "packing", "lattice"),
+        "any": ("edge", "cubes", "neck", "solid", "contacts", "resolution", "solver", "out"),
+        "any_output": ("json",),
+        "lattice": ("diameter", "cells", "gap", "volume_fraction"),
+        "packing": ("centre",),
+        "physical": ("temperature", "pressure", "gas", "vacuum", "gas_model"),
+        "verification": ("ks", "kg", "interface_resistance", "no_kapitza"),
+    },
+    "network": {
+        "source": ("packing_file", "structure"),
+        "any": ("temperature", "pressure", "gas", "solid", "gas_model", "direction", "cutoff"),
+        "any_more": ("max_gap", "plate", "boundary", "bulk", "solver", "max_memory", "out"),
+        "any_output": ("json",),
+        "lattice": ("diameter", "cells"),
+    },
+}
+
+#: A value for each refused option (argv words).
+SAMPLES = {
+    "diameter": ["-D", "330um"],
+    "cells": ["--cells", "2"],
+    "gap": ["--gap", "0.1"],
+    "volume_fraction": ["--volume-fraction", "0.3"],
+    "centre": ["--centre", "1mm", "1mm", "1mm"],
+    "temperature": ["-T", "300C"],
+    "pressure": ["-P", "20torr"],
+    "gas": ["--gas", "He"],
+    "vacuum": ["--vacuum", "0.01torr"],
+    "gas_model": ["--gas-model", "jump"],
+    "interface_resistance": ["--interface-resistance", "1e-4"],
+    "no_kapitza": ["--no-kapitza"],
+}
+
+
+def _dests(command: str) -> set[str]:
+    parser = build_parser()
+    (sub,) = [a for a in parser._actions if a.dest == "command"]
+    return {a.dest for a in sub.choices[command]._actions if a.dest != "help"}
+
+
+@pytest.mark.parametrize("command", sorted(CLASSES))
+def test_every_option_is_classified(command):
+    classified = {d for group in CLASSES[command].values() for d in group}
+    assert classified == _dests(command), "classify the new option in CLASSES"
+
+
+@pytest.fixture(scope="module")
+def packing_file(tmp_path_factory):
+    from particlebed.io.packing import write_csv
+    from particlebed.structure.lattice import lattice_packing
+
+    path = tmp_path_factory.mktemp("bed") / "packing.csv"
+    write_csv(lattice_packing("sc", 330e-6, (4, 4, 4)), path)
+    return str(path)
+
+
+def _refused(argv, option: str, capsys) -> None:
+    capsys.readouterr()
+    assert main(argv) == 2, argv
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"--{option.replace('_', '-')}" in err[0], (argv, err)
+
+
+@pytest.mark.parametrize(
+    ("command", "option"),
+    [(c, o) for c in CLASSES for o in CLASSES[c].get("lattice", ())],
+)
+def test_lattice_options_are_refused_with_a_packing(command, option, packing_file, capsys):
+    _refused([command, packing_file, *SAMPLES[option]], option, capsys)
+
+
+@pytest.mark.parametrize("option", CLASSES["conductivity"]["packing"])
+def test_packing_options_are_refused_with_a_lattice(option, capsys):
+    argv = ["conductivity", "--structure", "sc", "-D", "330um", *SAMPLES[option]]
+    _refused(argv, option, capsys)
+
+
+@pytest.mark.parametrize("option", CLASSES["conductivity"]["physical"])
+def test_gas_options_are_refused_in_verification_mode(option, capsys):
+    argv = ["conductivity", "--structure", "sc", "-D", "1mm", "--ks", "1", "--kg", "0.1"]
+    _refused([*argv, *SAMPLES[option]], option, capsys)
+
+
+@pytest.mark.parametrize("option", ("interface_resistance", "no_kapitza"))
+def test_verification_options_are_refused_in_the_physical_mode(option, capsys):
+    argv = ["conductivity", "--structure", "sc", "-D", "330um", *SAMPLES[option]]
+    _refused(argv, option, capsys)
