@@ -25,6 +25,12 @@ from numba.core.extending import overload
 
 from particlebed.dem._numba import JIT
 
+#: The kernels that take the contact law (a numba dispatcher) as an argument are not cached on
+#: disk: numba never loads them from its cache (their signature holds the dispatcher's type),
+#: every process added a file, and a cache index that held another process's law made the
+#: save fail ("underlying object has vanished": ``particlebed pack`` ended in a traceback).
+LAW_JIT = {**JIT, "cache": False}
+
 N_WALLS = 5
 #: Chunks of the neighbour list, each with its force buffers, whatever the thread count: at
 #: most this many threads share the force loop. Changing it changes the rounding of every pour
@@ -115,7 +121,7 @@ def _tangential(vx, vy, vz, vn, nx, ny, nz, wx, wy, wz):
     return vx - vn * nx - cx, vy - vn * ny - cy, vz - vn * nz - cz
 
 
-@njit(parallel=True, **JIT)
+@njit(parallel=True, **LAW_JIT)
 def compute_forces(
     x,
     v,
@@ -378,7 +384,7 @@ def wall_motion(t, t0, amplitude, omega):
     return amplitude * np.sin(ph), amplitude * omega * np.cos(ph)
 
 
-@njit(**JIT)
+@njit(**LAW_JIT)
 def forces(s, law, prm, z_bottom, v_wall_z):
     """:func:`compute_forces` of :class:`State` ``s`` with :class:`Params` ``prm``, the bottom
     wall at ``z_bottom`` (m) moving at ``v_wall_z`` (m/s)."""
@@ -408,7 +414,7 @@ def forces(s, law, prm, z_bottom, v_wall_z):
     )
 
 
-@njit(**JIT)
+@njit(**LAW_JIT)
 def advance(s, law, prm, n_steps, resume, t, shake_t0, shake_amplitude, shake_omega):
     """Up to ``n_steps`` velocity-Verlet steps of :class:`State` ``s`` (updated in place) in
     compiled code, with contact ``law`` and :class:`Params` ``prm``; returns (steps completed,
