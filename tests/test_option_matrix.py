@@ -98,3 +98,42 @@ def test_gas_options_are_refused_in_verification_mode(option, capsys):
 def test_verification_options_are_refused_in_the_physical_mode(option, capsys):
     argv = ["conductivity", "--structure", "sc", "-D", "330um", *SAMPLES[option]]
     _refused(argv, option, capsys)
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["conductivity", "--structure", "sc", "-D", "330um", "--resolution", "quick"],
+        ["network", "--structure", "sc", "-D", "330um", "--cells", "2"],
+        ["pack", "--diameter", "330e-6", "--particles", "20", "--box", "4", "4", "6"],
+    ],
+)
+def test_out_is_locked_like_run(argv, tmp_path, capsys):
+    """pack, conductivity and network take the --out lock of run and reproduce: a second call
+    on a folder in use stops at once with one line, before any work."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "out"
+    holder = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import sys, time\n"
+            "from particlebed.io.lock import folder_lock\n"
+            f"with folder_lock({str(out)!r}):\n"
+            "    print('held', flush=True)\n"
+            "    time.sleep(60)\n",
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        capsys.readouterr()
+        assert main([*argv, "--out", str(out)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "in use by another run" in err[0], err
+    finally:
+        holder.kill()
+        holder.wait()

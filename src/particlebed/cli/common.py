@@ -165,3 +165,15 @@ def refuse_inapplicable(
 def option_defaults(p: argparse.ArgumentParser) -> dict[str, Any]:
     """The defaults of every option of ``p``, by dest."""
     return {a.dest: a.default for a in p._actions if a.dest != "help"}
+
+
+def out_lock(out: str | None):
+    """The ``--out`` folder's lock (``io/lock.py``: a second call on the same folder stops at
+    once with one line), or nothing without ``--out``."""
+    from contextlib import nullcontext
+
+    if not out:
+        return nullcontext()
+    from particlebed.io.lock import folder_lock
+
+    return folder_lock(out)

@@ -15,6 +15,7 @@ from particlebed.cli.common import (  # noqa: F401 - CONTACT_CHOICES, CONTACTS_H
     emit,
     grid_from,
     option_defaults,
+    out_lock,
     refuse_inapplicable,
 )
 from particlebed.errors import ParameterError
@@ -131,19 +132,20 @@ def run(args: argparse.Namespace) -> int:
         centre = tuple(parse_length(v, "centre") for v in args.centre)
     edge = 4.0 if args.edge is None else parse_number(args.edge, "cube" if args.lattice else "edge")
     options = _cube_options(args, edge_D=edge, centre_m=centre, neck=neck)
-    solution = solve_cube(source, grid, options, args.solid)
-    result = solution.result
-    d = result.to_dict()
-    from particlebed.provenance import provenance
+    with out_lock(args.out):  # a second call on this folder stops here
+        solution = solve_cube(source, grid, options, args.solid)
+        result = solution.result
+        d = result.to_dict()
+        from particlebed.provenance import provenance
 
-    d["provenance"] = provenance()  # versions and threads (the mesh does not depend on them)
-    if args.out:
-        from particlebed.visuals.conduction import write_cube_fields
+        d["provenance"] = provenance()  # versions and threads (the mesh does not depend on them)
+        if args.out:
+            from particlebed.visuals.conduction import write_cube_fields
 
-        # the solver's hierarchies are not needed for the fields (1.4 GB of a 4 D cube)
-        solution.problem.forget()
-        write_cube_fields(args.out, solution)
-        write_json(Path(args.out) / "result.json", d)
+            # the solver's hierarchies are not needed for the fields (1.4 GB of a 4 D cube)
+            solution.problem.forget()
+            write_cube_fields(args.out, solution)
+            write_json(Path(args.out) / "result.json", d)
     if args.json:
         emit(d, True)
     else:
@@ -183,13 +185,14 @@ def _run_cubes(args: argparse.Namespace, n_cubes: int) -> int:
 
     edge = 4.0 if args.edge is None else parse_number(args.edge, "edge")
     options = _cube_options(args, edge_D=edge, neck=neck, cubes=n_cubes)
-    res = solve_cubes(packing_path, grid, options, args.solid, on_solution=solved)
-    d = res.to_dict()
-    from particlebed.provenance import provenance
+    with out_lock(args.out):  # a second call on this folder stops here
+        res = solve_cubes(packing_path, grid, options, args.solid, on_solution=solved)
+        d = res.to_dict()
+        from particlebed.provenance import provenance
 
-    d["provenance"] = provenance()
-    if args.out:
-        write_json(Path(args.out) / "result.json", d)
+        d["provenance"] = provenance()
+        if args.out:
+            write_json(Path(args.out) / "result.json", d)
     if args.json:
         emit(d, True)
         return 0

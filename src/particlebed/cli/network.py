@@ -10,6 +10,7 @@ from particlebed.cli.common import (
     emit,
     grid_from,
     option_defaults,
+    out_lock,
 )
 from particlebed.errors import ParameterError
 from particlebed.units import (
@@ -111,11 +112,12 @@ def run(args: argparse.Namespace) -> int:
         max_memory_bytes=memory,
         keep_fields=bool(args.out),
     )
-    result = network_conductivity(source, grid, options, args.solid)
-    if args.out:
-        from particlebed.visuals.network import write_network_outputs
+    with out_lock(args.out):  # a second call on this folder stops here
+        result = network_conductivity(source, grid, options, args.solid)
+        if args.out:
+            from particlebed.visuals.network import write_network_outputs
 
-        write_network_outputs(args.out, result)
+            write_network_outputs(args.out, result)
     if args.json:
         emit(result.to_dict(), True)
         return 0

@@ -3,7 +3,7 @@
 import argparse
 import sys
 
-from particlebed.cli.common import emit
+from particlebed.cli.common import emit, out_lock
 from particlebed.config import build_section, load_toml
 from particlebed.units import parse_number
 
@@ -160,18 +160,19 @@ def run(args: argparse.Namespace) -> int:
     if args.config and "dem" not in toml:
         origin = f" ({args.config} has no [dem] section: the defaults and the options given)"
     box = " x ".join(f"{b:g}" for b in cfg.box_D)
-    print(
-        f"pack: pouring {cfg.n_particles} spheres of {cfg.diameter_m * 1e6:.4g} um into a "
-        f"{box} D box with the {args.engine} engine and the {cfg.contact_law} contact law, "
-        f"seed {cfg.seed}{origin}; the paper's "
-        "4500-sphere box takes 1-2 min for 330 um and up to 10 min for 23 um on 2 cores "
-        "(BENCHMARKS.md)",
-        file=sys.stderr,
-        flush=True,
-    )
-    result, report = make_packing(
-        cfg, out, mat, progress=False if args.no_progress else None, engine=args.engine
-    )
+    with out_lock(out):  # a second pour into this folder stops here, before it is announced
+        print(
+            f"pack: pouring {cfg.n_particles} spheres of {cfg.diameter_m * 1e6:.4g} um into a "
+            f"{box} D box with the {args.engine} engine and the {cfg.contact_law} contact law, "
+            f"seed {cfg.seed}{origin}; the paper's "
+            "4500-sphere box takes 1-2 min for 330 um and up to 10 min for 23 um on 2 cores "
+            "(BENCHMARKS.md)",
+            file=sys.stderr,
+            flush=True,
+        )
+        result, report = make_packing(
+            cfg, out, mat, progress=False if args.no_progress else None, engine=args.engine
+        )
     d = {**report.to_dict(), **result.to_dict()}
     if args.json:
         emit(d, True)
