@@ -550,3 +550,17 @@ def test_the_tables_refinement_is_the_not_a_knot_spline():
     two = _apply_along(spline_matrix(x, f), _apply_along(spline_matrix(x, f), v, 0), 1)
     ref = make_interp_spline(x, make_interp_spline(x, v, k=3, axis=0)(f), k=3, axis=1)(f)
     np.testing.assert_allclose(two, ref, atol=1e-13)
+
+
+def test_slabs_that_would_share_a_sphere_are_refused():
+    """Isothermal slabs thicker than half the bed would hold a sphere at both temperatures:
+    refused with the bed's extent, not solved."""
+    from particlebed.network import ConditionGrid, NetworkOptions
+
+    pk = _sc(3)  # four layers, 3 D apart end to end
+    with pytest.raises(ParameterError, match=r"plate.*half the bed's centre extent along z \(3 D"):
+        network_conductivity(pk, ConditionGrid(), NetworkOptions(plate_D=2.5), SILICA)
+    with pytest.raises(ParameterError, match="along x"):
+        network_conductivity(pk, ConditionGrid(), NetworkOptions(plate_D=2.5, directions="x"))
+    ok = network_conductivity(pk, ConditionGrid(), NetworkOptions(plate_D=0.5), SILICA)
+    assert ok.flux_imbalance < 1e-8

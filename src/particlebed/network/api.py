@@ -318,6 +318,9 @@ def network_conductivity(
             f"a bed whose network fits in {limit / 1e9:.3g} GB (max_memory_bytes)",
         )
 
+    if boundary == "slabs":
+        _check_slabs(pk, dirs, plate_D)
+
     def say(msg: str) -> None:
         if progress is not None:
             progress(msg)
@@ -808,6 +811,32 @@ def _wall_h(pair_of_walls, ks, kg, g, gas_model):
     return tuple(
         (w, wall_conductances(w.image, ks, kg, g, gas_model=gas_model)) for w in pair_of_walls
     )
+
+
+def _check_slabs(pk: Packing, dirs: tuple[str, ...], plate_D: float) -> None:
+    """The two isothermal slabs along each direction (:func:`_plates`) share no sphere and
+    each holds one: else a sphere would be held at both temperatures, or a plate would be
+    empty. Refused in one line with the centres' extent, half of which is the largest plate
+    that can fit."""
+    from particlebed.structure.analysis import free_surface_height
+
+    x = pk.positions_m
+    d = pk.mean_diameter_m
+    below = x[:, 2] <= free_surface_height(pk)
+    for name in dirs:
+        axis = AXES[name]
+        lo, hi = x[:, axis].min(), x[:, axis].max()
+        if axis == 2 and below.any():
+            hi = x[below, 2].max()
+        low = x[:, axis] < lo + plate_D * d
+        high = x[:, axis] > hi - plate_D * d
+        if (low & high).any() or not low.any() or not high.any():
+            raise ParameterError(
+                "plate",
+                f"{plate_D:g} D",
+                f"at most half the bed's centre extent along {name} ({(hi - lo) / d:.3g} D): "
+                "the two isothermal slabs may not share a sphere",
+            )
 
 
 def _plates(pk: Packing, regions: dict, axis: int) -> tuple[np.ndarray, np.ndarray]:
