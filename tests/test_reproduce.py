@@ -134,3 +134,9 @@ def test_sigterm_ends_reproduce_and_its_workers(tmp_path):
     assert len(children) >= 2
     time.sleep(1.0)
     assert not [c for c in children if _running(c)]
+
+
+def test_a_diameter_given_twice_is_refused(tmp_path):
+    """Duplicates are refused the same way for T, P, structures and diameters."""
+    with pytest.raises(ParameterError, match="diameters.*each value once"):
+        rp.reproduce(tmp_path, diameters=(330e-6, 330e-6), workers=1)

@@ -232,3 +232,21 @@ def test_figures_show_fem_and_network_side_by_side():
     hatched = [p for p in ax.patches if p.get_hatch()]
     assert len(hatched) == 3 * 2  # three segments of the two network bars
     assert "network" in [t.get_text() for t in ax.get_legend().get_texts()]
+
+
+def test_a_case_edited_by_hand_is_solved_again(stubbed, tmp_path, capsys):
+    """A stored case whose numbers were changed after it was written (its checksum no longer
+    matches) is not reused: it is solved again and the run says so; the others are reused."""
+    import json
+
+    rows, _ = _run(tmp_path, capsys, "--model", "both")
+    path = sorted((tmp_path / "out" / "cases").glob("sc_*101325.0Pa.json"))[0]
+    case = json.loads(path.read_text())
+    assert len(case["checksum"]) == 64
+    case["k_sg_W_mK"] *= 2.0
+    path.write_text(json.dumps(case))
+    del stubbed[:]
+    again, err = _run(tmp_path, capsys, "--model", "both")
+    assert "sc: 1 stored conditions did not match their checksum" in err, err
+    assert stubbed == [("fem", "sc")]  # that cell only: the DEM cube and the network reused
+    assert again == rows

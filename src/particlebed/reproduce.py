@@ -195,6 +195,10 @@ def reproduce(
     for d in diameters or ():
         if d not in PAPER_D:
             raise ParameterError("diameters", d, "some of " + ", ".join(f"{x:g}" for x in PAPER_D))
+    diameters = tuple(diameters) if diameters else None
+    if diameters and len(set(diameters)) != len(diameters):
+        twice = sorted({d for d in diameters if diameters.count(d) > 1})
+        raise ParameterError("diameters", twice, "each value once (given twice)")
     out = Path(out_dir).resolve()  # Dask workers may start elsewhere
     extra = dict(
         dem_overrides=tuple(sorted((dem_overrides or {}).items())),

@@ -38,7 +38,7 @@ import numpy as np
 
 from particlebed.config import build_section, flag, integer, list_of, param, text, validate
 from particlebed.errors import ParameterError, check_range
-from particlebed.io.atomic import read_json, write_json
+from particlebed.io.atomic import checksum_matches, read_json, with_checksum, write_json
 from particlebed.units import parse_length, parse_pressure, parse_temperature
 
 TORR = 101325.0 / 760.0
@@ -586,13 +586,15 @@ def _run_study(study, dem_config, out_dir, progress, packing_progress, services)
                 key, inputs = keys[(c.temperature_K, c.pressure_Pa)]
                 write_json(
                     case_path(c.temperature_K, c.pressure_Pa),
-                    {
-                        **asdict(c),
-                        "n_elements": n_elements,
-                        "key": key,
-                        "inputs": inputs,
-                        "provenance": prov,
-                    },
+                    with_checksum(
+                        {
+                            **asdict(c),
+                            "n_elements": n_elements,
+                            "key": key,
+                            "inputs": inputs,
+                            "provenance": prov,
+                        }
+                    ),
                 )
 
             result, _, _ = pipeline.solve(
@@ -743,23 +745,27 @@ def _network_cases(study, mat, bed, cases, conds, services, messages) -> dict:
             key, inputs = keys[(T, P)]
             write_json(
                 case_path(T, P),
-                {
-                    # the rows' values: the bulk of the whole bed (heat along z)
-                    "k_sg_W_mK": c.k_sg_bulk_W_mK,
-                    "k_s_W_mK": c.k_s_bulk_W_mK,
-                    "k_g_W_mK": c.k_g_bulk_W_mK,
-                    "flux_imbalance": c.flux_imbalance,
-                    "n_elements": res.n_pairs,  # the network's elements: its pair conductances
-                    "model": "network",
-                    "region": "bulk",
-                    "case": asdict(c),  # the whole bed's values beside the bulk's
-                    "network": {
-                        k: v for k, v in res.to_dict().items() if k not in ("cases", "timings_s")
-                    },
-                    "key": key,
-                    "inputs": inputs,
-                    "provenance": prov,
-                },
+                with_checksum(
+                    {
+                        # the rows' values: the bulk of the whole bed (heat along z)
+                        "k_sg_W_mK": c.k_sg_bulk_W_mK,
+                        "k_s_W_mK": c.k_s_bulk_W_mK,
+                        "k_g_W_mK": c.k_g_bulk_W_mK,
+                        "flux_imbalance": c.flux_imbalance,
+                        "n_elements": res.n_pairs,  # the network's elements: its pair conductances
+                        "model": "network",
+                        "region": "bulk",
+                        "case": asdict(c),  # the whole bed's values beside the bulk's
+                        "network": {
+                            k: v
+                            for k, v in res.to_dict().items()
+                            if k not in ("cases", "timings_s")
+                        },
+                        "key": key,
+                        "inputs": inputs,
+                        "provenance": prov,
+                    }
+                ),
             )
         say(
             f"dem network: {res.n_pairs} pairs ({res.n_contacts} contacts), "
@@ -773,13 +779,17 @@ def _cases_to_solve(structure, keys: dict, path_of, note) -> list[tuple[float, f
     key; says how many were reused and which were stored with other inputs (and why)."""
     from particlebed.provenance import differences
 
-    todo, changed, why = [], 0, []
+    todo, changed, why, edited = [], 0, [], 0
     for (T, P), (key, inputs) in keys.items():
         path = path_of(T, P)
         if not _case_done(path):
             todo.append((T, P))
             continue
         stored = read_json(path, "resume file")
+        if checksum_matches(stored) is False:  # its numbers are not the ones written
+            todo.append((T, P))
+            edited += 1
+            continue
         if stored.get("key") != key:
             todo.append((T, P))
             changed += 1
@@ -796,6 +806,11 @@ def _cases_to_solve(structure, keys: dict, path_of, note) -> list[tuple[float, f
         note(
             f"{structure}: {changed} stored conditions had other inputs, solved again "
             f"({'; '.join(why)})"
+        )
+    if edited:
+        note(
+            f"{structure}: {edited} stored conditions did not match their checksum (edited "
+            "since they were written), solved again"
         )
     return todo
 

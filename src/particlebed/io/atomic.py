@@ -90,3 +90,30 @@ def write_json(path: str | Path, data: Any) -> Path:
     with atomic_path(path) as tmp:
         tmp.write_text(to_json(data) + "\n")
     return Path(path)
+
+
+#: The key of a record's own checksum (:func:`with_checksum`).
+CHECKSUM_KEY = "checksum"
+
+
+def _digest(record: dict) -> str:
+    import hashlib
+
+    body = {k: v for k, v in json.loads(to_json(record)).items() if k != CHECKSUM_KEY}
+    text = json.dumps(body, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def with_checksum(record: dict) -> dict:
+    """``record`` with the SHA-256 of its contents (as written by :func:`write_json`) under
+    :data:`CHECKSUM_KEY`: a stored case edited by hand no longer matches it."""
+    return {**record, CHECKSUM_KEY: _digest(record)}
+
+
+def checksum_matches(record: dict) -> bool | None:
+    """Whether ``record``'s checksum matches its contents; None for a record without one
+    (written by an older particlebed)."""
+    stored = record.get(CHECKSUM_KEY)
+    if stored is None:
+        return None
+    return stored == _digest(record)
