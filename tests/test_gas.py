@@ -128,3 +128,30 @@ def test_preloading_coolprop_in_the_background_gives_the_same_properties():
     from particlebed.physics.gas import gas_properties
 
     assert float(out.stdout) == gas_properties("N2", 300.0, 101325.0).conductivity_W_mK
+
+
+def test_hydrogen_is_a_gas_with_its_own_upper_temperature():
+    """H2 from CoolProp: k = 0.187 W/m K at 300 K, 1 atm (0.1869 in the tables of Assael et
+    al. 2011); refused above 1000 K, the end of its equation of state, with the source named."""
+    from particlebed.physics.gas import gas_properties, gas_species
+
+    assert gas_species("hydrogen").name == "H2"
+    k = gas_properties("H2", 300.0, 101325.0).conductivity_W_mK
+    assert k == pytest.approx(0.1869, rel=0.01)
+    gas_properties("H2", 1000.0, 101325.0)
+    with pytest.raises(ParameterError, match="H2.*Leachman.*1000 K"):
+        gas_properties("H2", 1100.0, 101325.0)
+
+
+def test_gas_properties_are_not_capped_by_the_solid(capsys):
+    """props at a temperature beyond the solid's data gives the gas and says why the solid's
+    k_s is missing; a bed model, which needs the solid, is refused."""
+    import json
+
+    from particlebed.cli.main import main
+
+    assert main(["props", "--solid", "bauxite", "-T", "1100C", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["gas_conductivity_W_mK"] > 0 and d["solid_conductivity_W_mK"] is None
+    assert "data of bauxite" in d["solid_note"]
+    assert main(["model", "zbs", "--solid", "bauxite", "-T", "1100C"]) == 2

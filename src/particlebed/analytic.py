@@ -52,6 +52,12 @@ def _bed_model(name: str, conditions: Conditions, geometry: BedGeometry) -> BedM
     k_s = k_s if k_s is not None else p.solid_conductivity_W_mK
     k_g = p.gas_conductivity_W_mK
     eps = geometry.emissivity if geometry.emissivity is not None else p.emissivity
+    if k_s is None or eps is None:  # a bed model needs the solid: outside its data, refused
+        from particlebed.physics.solid import load_material
+
+        solid = load_material(conditions.solid)
+        solid.conductivity(conditions.temperature_K)
+        solid.emissivity_at(conditions.temperature_K)
     psi = geometry.porosity
     T = conditions.temperature_K
     if name == "zbs":

@@ -25,20 +25,37 @@ class Properties:
     accommodation_coefficient: float
     kapitza_resistance_m2K_W: float
     jump_distance_m: float
-    solid_conductivity_W_mK: float
+    solid_conductivity_W_mK: float | None
     solid_density_kg_m3: float
     youngs_modulus_Pa: float
     poisson_ratio: float
-    emissivity: float
+    emissivity: float | None
+    #: why a solid property is None: the temperature lies outside the material's data (the gas
+    #: properties do not depend on it and are given at any temperature of the gas's data)
+    solid_note: str | None = None
 
     def to_dict(self) -> dict:
         return asdict(self)
 
 
 def properties(conditions: Conditions, material: SolidMaterial | None = None) -> Properties:
-    """Evaluate gas (CoolProp), rarefaction and solid properties at ``conditions``."""
+    """Evaluate gas (CoolProp), rarefaction and solid properties at ``conditions``. A
+    temperature outside the solid's data gives the gas properties with the solid's k_s and
+    emissivity as None and the reason in ``solid_note``: the gas is not capped by the solid."""
+    from particlebed.errors import ParameterError
+
     solid = material if material is not None else load_material(conditions.solid)
-    k_s = solid.conductivity(conditions.temperature_K)
+    notes = []
+    try:
+        k_s = solid.conductivity(conditions.temperature_K)
+    except ParameterError as exc:
+        k_s = None
+        notes.append(f"k_s: {exc}")
+    try:
+        eps = solid.emissivity_at(conditions.temperature_K)  # eps(T) or the constant
+    except ParameterError as exc:
+        eps = None
+        notes.append(f"emissivity: {exc}")
     gi = gas_interface(
         conditions.gas,
         conditions.temperature_K,
@@ -66,5 +83,6 @@ def properties(conditions: Conditions, material: SolidMaterial | None = None) ->
         solid_density_kg_m3=solid.density_kg_m3,
         youngs_modulus_Pa=solid.youngs_modulus_Pa,
         poisson_ratio=solid.poisson_ratio,
-        emissivity=solid.emissivity_at(conditions.temperature_K),  # eps(T) or the constant
+        emissivity=eps,
+        solid_note="; ".join(notes) or None,
     )

@@ -11,7 +11,7 @@ from particlebed.io.atomic import to_json
 def add_conditions_options(p: argparse.ArgumentParser, sections: str = "[conditions]") -> None:
     """Options of :class:`particlebed.config.Conditions` and ``--config`` (reading
     ``sections``)."""
-    p.add_argument("--gas", help="gas: N2, He, Ar, air, CO2 (default N2)")
+    p.add_argument("--gas", help="gas: N2, He, Ar, air, CO2, H2 (default N2)")
     p.add_argument(
         "--solid", help="built-in material (silica, alumina, bauxite) or TOML file (default silica)"
     )
@@ -89,7 +89,7 @@ def add_grid_options(p: argparse.ArgumentParser) -> None:
         default="760torr",
         help="gas pressure(s), e.g. 20torr,760torr; a bare number is Pa (default 760torr)",
     )
-    p.add_argument("--gas", default="N2", help="gas: N2, He, Ar, air, CO2 (default N2)")
+    p.add_argument("--gas", default="N2", help="gas: N2, He, Ar, air, CO2, H2 (default N2)")
 
 
 def grid_from(args: argparse.Namespace):

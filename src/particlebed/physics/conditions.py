@@ -17,7 +17,7 @@ from particlebed.units import parse_length, parse_pressure, parse_temperature
 class Conditions:
     """Gas, solid and thermodynamic state of one evaluation."""
 
-    gas: str = param("N2", parse=text, doc="gas name: N2, He, Ar, air, CO2")
+    gas: str = param("N2", parse=text, doc="gas name: N2, He, Ar, air, CO2, H2")
     solid: str = param("silica", parse=text, doc="built-in material name or TOML file")
     temperature_K: float = param(298.15, "K", 100.0, 2000.0, parse=parse_temperature)
     pressure_Pa: float = param(
@@ -82,7 +82,7 @@ class ConditionGrid:
 
     temperatures_K: tuple = param((300.15,), "K", 100.0, 2000.0, parse=list_of(parse_temperature))
     pressures_Pa: tuple = param((101325.0,), "Pa", 1e-4, 1e7, parse=list_of(parse_pressure))
-    gas: str = param("N2", parse=text, doc="gas name: N2, He, Ar, air, CO2")
+    gas: str = param("N2", parse=text, doc="gas name: N2, He, Ar, air, CO2, H2")
     points: tuple | None = param(None, parse=_pairs, doc="(T, P) pairs solved instead of the grid")
 
     def __post_init__(self) -> None:

@@ -33,6 +33,9 @@ class GasSpecies:
         Values after Jeans / Kaye & Laby; N2 = 3.75e-10 m as in physics.md section 3.
     monatomic
         True for noble gases; Song-Yovanovich use M* = M_g for them and 1.4 M_g otherwise.
+    max_temperature_K
+        Highest temperature of the gas's data, K (CoolProp's equation of state; its source in
+        :data:`GAS_LIMIT_SOURCES`).
     """
 
     name: str
@@ -40,6 +43,7 @@ class GasSpecies:
     molar_mass_kg_mol: float
     molecular_diameter_m: float
     monatomic: bool
+    max_temperature_K: float = 2000.0
 
 
 GASES: dict[str, GasSpecies] = {
@@ -48,6 +52,14 @@ GASES: dict[str, GasSpecies] = {
     "Ar": GasSpecies("Ar", "Argon", 39.948e-3, 3.64e-10, True),
     "air": GasSpecies("air", "Air", 28.9586e-3, 3.72e-10, False),
     "CO2": GasSpecies("CO2", "CarbonDioxide", 44.0095e-3, 4.59e-10, False),
+    # normal hydrogen; kinetic (viscosity) diameter 2.74e-10 m (Kaye & Laby)
+    "H2": GasSpecies("H2", "Hydrogen", 2.01588e-3, 2.74e-10, False, 1000.0),
+}
+
+#: Where each gas's upper temperature comes from.
+GAS_LIMIT_SOURCES = {
+    "H2": "CoolProp's equation of state for normal hydrogen (Leachman et al., J. Phys. Chem. "
+    "Ref. Data 38 (2009) 721) is valid to 1000 K",
 }
 
 _ALIASES = {
@@ -61,10 +73,12 @@ _ALIASES = {
     "co2": "CO2",
     "carbondioxide": "CO2",
     "carbon-dioxide": "CO2",
+    "h2": "H2",
+    "hydrogen": "H2",
 }
 
-#: Temperature range accepted for gas properties, K (CoolProp's range for all five gases
-#: reaches from below 100 K to 2000 K).
+#: Temperature range accepted for gas properties, K (CoolProp's range for N2, He, Ar, air and
+#: CO2 reaches from below 100 K to 2000 K; H2's ends at 1000 K, ``GasSpecies.max_temperature_K``).
 GAS_TEMPERATURE_RANGE_K = (100.0, 2000.0)
 #: Pressure range accepted, Pa (0.01 Torr vacuum runs up to 100 bar).
 GAS_PRESSURE_RANGE_Pa = (1e-4, 1e7)
@@ -72,7 +86,7 @@ GAS_PRESSURE_RANGE_Pa = (1e-4, 1e7)
 
 def gas_species(name: str | GasSpecies) -> GasSpecies:
     """Look a gas up by name (case-insensitive: ``N2``, ``nitrogen``, ``He``, ``Ar``, ``air``,
-    ``CO2``)."""
+    ``CO2``, ``H2``)."""
     if isinstance(name, GasSpecies):
         return name
     key = _ALIASES.get(str(name).strip().lower())
@@ -168,6 +182,14 @@ def gas_properties(gas: str | GasSpecies, temperature_K: float, pressure_Pa: flo
     """
     species = gas_species(gas)
     check_conditions(temperature_K, pressure_Pa)
+    if temperature_K > species.max_temperature_K:
+        check_range(
+            f"temperature ({species.name}: {GAS_LIMIT_SOURCES.get(species.name, 'its data')})",
+            temperature_K,
+            GAS_TEMPERATURE_RANGE_K[0],
+            species.max_temperature_K,
+            unit=" K",
+        )
     try:
         k, mu, cv, cp, rho = _coolprop_state(
             species.coolprop_name, float(temperature_K), float(pressure_Pa)
