@@ -15,7 +15,7 @@ ROOT = "particlebed"
 #: Modules that run studies: they pour, analyse, solve and write, calling the parts below.
 STUDY_LEVEL = ("packing", "study", "reproduce", "report", "calibrate")
 #: What every part may use: the error type, the unit parsers and the options schema.
-BASE = ("errors", "units", "schema")
+BASE = ("errors", "units", "schema", "tables")
 
 
 def _within(module: str, package: str) -> bool:

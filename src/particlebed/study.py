@@ -279,11 +279,30 @@ def check_cube_fits(study: StudyConfig, dem_config) -> None:
 
 @dataclass(frozen=True)
 class StudyResult:
+    """A study's rows (one per structure, model and condition: the columns of results.csv),
+    its structures' densities, timings and what was reused."""
+
     rows: list[dict]
     structures: dict = field(default_factory=dict)
     timings_s: dict = field(default_factory=dict)
     #: What was found on disk and reused, and what was made again because its inputs changed.
     reused: list[str] = field(default_factory=list)
+
+    def __repr__(self) -> str:
+        from particlebed.tables import span
+
+        kinds = sorted({(r.get("structure"), r.get("model", "fem")) for r in self.rows}, key=str)
+        shown = ", ".join(f"{s} ({m})" for s, m in kinds)
+        return (
+            f"StudyResult({len(self.rows)} rows: {shown}; k_eff "
+            f"{span(r['k_eff_W_mK'] for r in self.rows if r.get('k_eff_W_mK') is not None)})"
+        )
+
+    def to_dataframe(self):
+        """The rows as a pandas DataFrame (the columns of results.csv)."""
+        from particlebed.tables import to_dataframe
+
+        return to_dataframe(self.rows)
 
 
 #: StudyConfig fields that cannot change a stored case: the grid and the structures (each case

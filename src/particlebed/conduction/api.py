@@ -142,6 +142,20 @@ class CubesResult:
     def n_cubes(self) -> int:
         return len(self.cubes)
 
+    def __repr__(self) -> str:
+        from particlebed.tables import span
+
+        return (
+            f"CubesResult({self.n_cubes} cubes; {len(self.statistics)} conditions, mean k_sg "
+            f"{span(s.k_sg_W_mK for s in self.statistics)})"
+        )
+
+    def to_dataframe(self):
+        """The statistics over the cubes as a pandas DataFrame, one row per (T0, P)."""
+        from particlebed.tables import to_dataframe
+
+        return to_dataframe(self.statistics)
+
     def to_dict(self) -> dict:
         """Plain data: ``n_cubes``, ``centres_m``, ``cubes`` (each cube's
         :meth:`ConductivityResult.to_dict`) and ``statistics``; with one condition also its

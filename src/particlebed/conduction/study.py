@@ -69,6 +69,23 @@ class ConductivityResult:
     def flux_imbalance(self) -> float:
         return max((c.flux_imbalance for c in self.cases), default=0.0)
 
+    def __repr__(self) -> str:
+        from particlebed.tables import span
+
+        return (
+            f"ConductivityResult({self.structure} cube of {self.edge_m / self.diameter_m:.3g} D, "
+            f"{self.n_spheres} spheres, {self.n_contacts} necks, {self.n_elements} tetrahedra, "
+            f"gas model {self.gas_model}; {len(self.cases)} conditions, k_sg "
+            f"{span(c.k_sg_W_mK for c in self.cases)})"
+        )
+
+    def to_dataframe(self):
+        """The cases as a pandas DataFrame, one row per (T0, P), with the cube's structure and
+        diameter (``particlebed.tables.to_dataframe``)."""
+        from particlebed.tables import to_dataframe
+
+        return to_dataframe(self.cases, structure=self.structure, diameter_m=self.diameter_m)
+
     def to_dict(self) -> dict:
         d = asdict(self)
         d["flux_imbalance"] = self.flux_imbalance

@@ -153,6 +153,22 @@ class NetworkResult:
         """Largest |Q_in - Q_out| / Q_in over the cases."""
         return max((c.flux_imbalance for c in self.cases), default=0.0)
 
+    def __repr__(self) -> str:
+        from particlebed.tables import span
+
+        return (
+            f"NetworkResult({self.n_spheres} spheres, {self.n_pairs} pairs, {self.n_contacts} "
+            f"contacts, {self.n_bulk_spheres} in the bulk; {len(self.cases)} cases, bulk k_sg "
+            f"{span(c.k_sg_bulk_W_mK for c in self.cases)})"
+        )
+
+    def to_dataframe(self):
+        """The cases as a pandas DataFrame, one row per (T0, P, direction) (profiles left
+        out: ``case.profile_z``)."""
+        from particlebed.tables import to_dataframe
+
+        return to_dataframe(self.cases)
+
     def to_dict(self) -> dict:
         """Everything but the fields, as plain types (JSON)."""
         d = asdict(self)

@@ -1,0 +1,38 @@
+"""Results for notebook users: a short repr and to_dataframe() with the units in the columns."""
+
+import pytest
+
+pd = pytest.importorskip("pandas")
+
+
+def test_network_result_has_a_short_repr_and_a_dataframe():
+    from particlebed.network import ConditionGrid, network_conductivity
+    from particlebed.structure.lattice import lattice_packing
+
+    r = network_conductivity(
+        lattice_packing("sc", 330e-6, (6, 6, 6)), ConditionGrid(pressures_Pa=["20torr", "1atm"])
+    )
+    text = repr(r)
+    assert text.startswith("NetworkResult(343 spheres") and len(text) < 200
+    df = r.to_dataframe()
+    assert list(df["pressure_Pa"]) == [c.pressure_Pa for c in r.cases]
+    assert list(df["k_sg_bulk_W_mK"]) == [c.k_sg_bulk_W_mK for c in r.cases]
+    assert "profile_z" not in df.columns  # nested profiles are not table cells
+
+
+def test_conductivity_and_study_results_as_tables():
+    from particlebed.conduction import ConductivityCase, ConductivityResult
+    from particlebed.study import StudyResult
+
+    cases = [
+        ConductivityCase(300.15, P, 0.1 + 1e-6 * P, 0.004, 0.1, 1.4, 0.026, None, 0.0, 10, 0.1)
+        for P in (2666.4, 101325.0)
+    ]
+    r = ConductivityResult("sc", 330e-6, 330e-6, 0.52, 8, 12, 1e-7, 0.0, 100, 50, cases)
+    assert "sc cube of 1 D" in repr(r) and "0.1027 .. 0.2013 W/m K" in repr(r)
+    df = r.to_dataframe()
+    assert df.shape[0] == 2 and set(df["structure"]) == {"sc"}
+    assert list(df["k_sg_W_mK"]) == [c.k_sg_W_mK for c in cases]
+    s = StudyResult([{"structure": "sc", "model": "fem", "k_eff_W_mK": 0.2}])
+    assert repr(s) == "StudyResult(1 rows: sc (fem); k_eff 0.2 W/m K)"
+    assert s.to_dataframe()["k_eff_W_mK"].tolist() == [0.2]
