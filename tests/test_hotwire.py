@@ -176,3 +176,19 @@ def test_cli_bad_files_exit_2(tmp_path, capsys, content, extra, word):
     assert main(["thw", str(csv), "--no-plot", *extra]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and word in err
+
+
+def test_usual_header_spellings_are_read(tmp_path):
+    """t (s) and dT (K), as instruments and spreadsheets write them, read as time_s and
+    temperature_rise_K; a column named twice in two spellings is refused."""
+    from particlebed.hotwire.record import record_from_columns
+
+    t = np.linspace(0.1, 10, 20)
+    dT = 0.1 * np.log(t) + 1.0
+    rec = record_from_columns({"t (s)": t, "dT [K]": dT}, q_per_length_W_m=1.0)
+    assert np.array_equal(rec.time_s, t) and np.array_equal(rec.temperature_rise_K, dT)
+    ohm = {"Time [s]": t, "R (ohm)": 100 * (1 + 3.85e-3 * dT)}
+    rec = record_from_columns(ohm, q_per_length_W_m=1.0, r0_ohm=100.0)
+    assert rec.temperature_rise_K == pytest.approx(dT, abs=1e-12)
+    with pytest.raises(ParameterError, match="one column for time_s"):
+        record_from_columns({"t (s)": t, "time_s": t, "dT (K)": dT}, 1.0)

@@ -10,6 +10,49 @@ from particlebed.errors import ParameterError, check_range
 
 SIGNALS = ("temperature_rise_K", "resistance_ohm", "voltage_V")
 
+#: The usual spellings of the columns (names and units as instruments and spreadsheets write
+#: them; compared in lower case without spaces, brackets or underscores), by canonical name.
+SPELLINGS = {
+    "time_s": ("time_s", "t_s", "t(s)", "t[s]", "time(s)", "time[s]", "times", "ts"),
+    "temperature_rise_K": (
+        "temperature_rise_k",
+        "dt(k)",
+        "dt[k]",
+        "dt_k",
+        "deltat(k)",
+        "deltat[k]",
+        "delta_t(k)",
+        "temperaturerise(k)",
+        "temperaturerise[k]",
+        "dtk",
+    ),
+    "resistance_ohm": ("resistance_ohm", "r(ohm)", "r[ohm]", "resistance(ohm)", "r_ohm"),
+    "voltage_V": ("voltage_v", "u(v)", "u[v]", "v(v)", "voltage(v)", "voltage[v]", "u_v"),
+}
+
+
+def _squeezed(name: str) -> str:
+    return "".join(name.lower().split()).replace("_", "")
+
+
+_CANONICAL = {_squeezed(s): canon for canon, names in SPELLINGS.items() for s in names}
+
+
+def canonical_columns(columns: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """``columns`` with the usual spellings (``t (s)``, ``dT (K)``, ``R [ohm]``, ``U (V)``:
+    :data:`SPELLINGS`) renamed to the canonical names; two columns for one name are refused."""
+    out: dict[str, np.ndarray] = {}
+    source: dict[str, str] = {}
+    for name, values in columns.items():
+        canon = _CANONICAL.get(_squeezed(name), name)
+        if canon in out:
+            raise ParameterError(
+                "data", f"{source[canon]!r} and {name!r}", f"one column for {canon}"
+            )
+        out[canon] = values
+        source[canon] = name
+    return out
+
 
 @dataclass(frozen=True)
 class HotWireRecord:
@@ -31,17 +74,25 @@ def record_from_columns(
 ) -> HotWireRecord:
     """Build a :class:`HotWireRecord` from CSV columns.
 
-    Columns: ``time_s`` plus one of ``temperature_rise_K``, ``resistance_ohm`` or ``voltage_V``.
+    Columns: ``time_s`` plus one of ``temperature_rise_K``, ``resistance_ohm`` or ``voltage_V``,
+    or their usual spellings (``t (s)``, ``dT (K)``, ``R (ohm)``, ``U (V)``; :data:`SPELLINGS`).
     Resistance is converted with the wire's linear calibration R = R0 (1 + tcr dT) (platinum:
     tcr = 3.85e-3 1/K); voltage is first divided by the current. The heat rate is
     ``q_per_length_W_m`` if given, else q' = I^2 R0 / L (paper Eq. 1, R at the measurement
     temperature). R0 defaults to the first resistance sample when not given.
     """
+    columns = canonical_columns(columns)
     if "time_s" not in columns:
-        raise ParameterError("data", ", ".join(columns) or "no columns", "a column time_s")
+        raise ParameterError(
+            "data", ", ".join(columns) or "no columns", "a column time_s (or t (s), time [s])"
+        )
     found = [c for c in SIGNALS if c in columns]
     if not found:
-        raise ParameterError("data", ", ".join(columns), "a column " + " or ".join(SIGNALS))
+        raise ParameterError(
+            "data",
+            ", ".join(columns),
+            "a column " + " or ".join(SIGNALS) + " (or dT (K), R (ohm), U (V))",
+        )
     if current_A is not None:
         check_range("current", current_A, 0, None, low_inclusive=False, unit=" A")
     if length_m is not None:
