@@ -15,7 +15,7 @@ CLASSES = {
         "any": ("edge", "cubes", "neck", "solid", "contacts", "resolution", "solver", "out"),
         "any_output": ("json",),
         "lattice": ("diameter", "cells", "gap", "volume_fraction"),
-        "packing": ("centre",),
+        "packing": ("centre", "frame"),
         "physical": ("temperature", "pressure", "gas", "vacuum", "gas_model"),
         "verification": ("ks", "kg", "interface_resistance", "no_kapitza"),
     },
@@ -25,6 +25,7 @@ CLASSES = {
         "any_more": ("max_gap", "plate", "boundary", "bulk", "solver", "max_memory", "out"),
         "any_output": ("json",),
         "lattice": ("diameter", "cells"),
+        "packing": ("frame",),
     },
 }
 
@@ -35,6 +36,7 @@ SAMPLES = {
     "gap": ["--gap", "0.1"],
     "volume_fraction": ["--volume-fraction", "0.3"],
     "centre": ["--centre", "1mm", "1mm", "1mm"],
+    "frame": ["--frame", "0"],
     "temperature": ["-T", "300C"],
     "pressure": ["-P", "20torr"],
     "gas": ["--gas", "He"],
@@ -82,9 +84,12 @@ def test_lattice_options_are_refused_with_a_packing(command, option, packing_fil
     _refused([command, packing_file, *SAMPLES[option]], option, capsys)
 
 
-@pytest.mark.parametrize("option", CLASSES["conductivity"]["packing"])
-def test_packing_options_are_refused_with_a_lattice(option, capsys):
-    argv = ["conductivity", "--structure", "sc", "-D", "330um", *SAMPLES[option]]
+@pytest.mark.parametrize(
+    ("command", "option"),
+    [(c, o) for c in CLASSES for o in CLASSES[c].get("packing", ())],
+)
+def test_packing_options_are_refused_with_a_lattice(command, option, capsys):
+    argv = [command, "--structure", "sc", "-D", "330um", *SAMPLES[option]]
     _refused(argv, option, capsys)
 
 
@@ -137,3 +142,36 @@ def test_out_is_locked_like_run(argv, tmp_path, capsys):
     finally:
         holder.kill()
         holder.wait()
+
+
+def test_frame_picks_a_frame_of_a_multi_frame_dump(tmp_path, capsys):
+    """--frame N reads frame N of a LIGGGHTS dump (default the last) in network, analyze and
+    conductivity; with a CSV packing it is refused."""
+    import json
+
+    from particlebed.io.packing import write_csv, write_dump
+    from particlebed.structure import Packing
+    from study_stubs import grid_bed
+
+    large = grid_bed()
+    low = large.positions_m[:, 2] < 5 * large.mean_diameter_m  # the lower 5 layers
+    small = Packing(large.positions_m[low], large.radii_m[low], large.box_m)
+    write_dump(small, tmp_path / "a.dump")
+    write_dump(large, tmp_path / "b.dump")
+    dump = tmp_path / "two.dump"
+    dump.write_text((tmp_path / "a.dump").read_text() + (tmp_path / "b.dump").read_text())
+    frames = ((None, large.n_particles), ("0", small.n_particles), ("-1", large.n_particles))
+    for frame, n in frames:
+        extra = [] if frame is None else ["--frame", frame]
+        assert main(["network", str(dump), "--plate", "0.5", "--json", *extra]) == 0
+        assert json.loads(capsys.readouterr().out)["n_spheres"] == n
+    assert main(["analyze", str(dump), "--frame", "0", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["n_particles"] == small.n_particles
+    write_csv(small, tmp_path / "p.csv")
+    for argv, why in (
+        (["network", str(tmp_path / "p.csv"), "--frame", "0"], "none for a CSV packing"),
+        (["network", str(dump), "--frame", "5"], "one of the 2 frames"),
+    ):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "frame" in err[0] and why in err[0], err

@@ -177,3 +177,21 @@ def out_lock(out: str | None):
     from particlebed.io.lock import folder_lock
 
     return folder_lock(out)
+
+
+def add_frame_option(p: argparse.ArgumentParser) -> None:
+    """--frame N: which frame of a multi-frame LIGGGHTS dump (default the last)."""
+    p.add_argument(
+        "--frame",
+        help="frame of a multi-frame LIGGGHTS dump: 0 the first, -1 the last (default), -2 the "
+        "one before, ...",
+    )
+
+
+def read_packing_arg(path: str, args: argparse.Namespace):
+    """The packing at ``path`` (CSV or dump), the frame of ``--frame`` if given."""
+    from particlebed.io.packing import read_packing
+    from particlebed.units import parse_integer
+
+    frame = None if getattr(args, "frame", None) is None else parse_integer(args.frame, "frame")
+    return read_packing(path, frame)

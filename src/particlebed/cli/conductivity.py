@@ -7,6 +7,7 @@ from particlebed.cli.common import (  # noqa: F401 - CONTACT_CHOICES, CONTACTS_H
     CONTACT_CHOICES,
     CONTACTS_HELP,
     add_contacts_option,
+    add_frame_option,
     add_gas_model_option,
     add_grid_options,
     add_json_option,
@@ -16,6 +17,7 @@ from particlebed.cli.common import (  # noqa: F401 - CONTACT_CHOICES, CONTACTS_H
     grid_from,
     option_defaults,
     out_lock,
+    read_packing_arg,
     refuse_inapplicable,
 )
 from particlebed.errors import ParameterError
@@ -95,6 +97,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-kapitza", action="store_true", help="verification: perfect interfaces")
     add_resolution_option(p)
     add_solver_option(p, ("amg-cg", "direct"), "amg-cg")
+    add_frame_option(p)
     p.add_argument(
         "--out", help="folder for result.json, temperature.vtu, midplane.png (default: none)"
     )
@@ -126,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
         from particlebed.io.paths import check_output_dir
 
         check_output_dir(args.out, "out")
-    source = _lattice_spec(args) if args.lattice else packing_path
+    source = _lattice_spec(args) if args.lattice else _read_source(packing_path, args)
     centre = None
     if args.centre is not None and not args.lattice:  # a lattice cube has no centre to choose
         centre = tuple(parse_length(v, "centre") for v in args.centre)
@@ -186,7 +189,8 @@ def _run_cubes(args: argparse.Namespace, n_cubes: int) -> int:
     edge = 4.0 if args.edge is None else parse_number(args.edge, "edge")
     options = _cube_options(args, edge_D=edge, neck=neck, cubes=n_cubes)
     with out_lock(args.out):  # a second call on this folder stops here
-        res = solve_cubes(packing_path, grid, options, args.solid, on_solution=solved)
+        source = _read_source(packing_path, args)
+        res = solve_cubes(source, grid, options, args.solid, on_solution=solved)
         d = res.to_dict()
         from particlebed.provenance import provenance
 
@@ -244,7 +248,7 @@ def _cube_options(args: argparse.Namespace, **geometry):
 #: Options of a lattice cube only, of a packing's cube only, of verification mode only, and
 #: of the physical (gas) mode only, by dest.
 LATTICE_ONLY = ("diameter", "cells", "gap", "volume_fraction")
-PACKING_ONLY = ("centre",)
+PACKING_ONLY = ("centre", "frame")
 VERIFICATION_ONLY = ("interface_resistance", "no_kapitza")
 PHYSICAL_ONLY = ("temperature", "pressure", "gas", "gas_model", "vacuum")
 
@@ -273,6 +277,16 @@ def _refuse_inapplicable(args: argparse.Namespace) -> None:
         raise ParameterError(
             "--interface-resistance", args.interface_resistance, "none with --no-kapitza"
         )
+
+
+def _read_source(path: str, args: argparse.Namespace):
+    """The packing file as given, or, with --frame, that frame of the dump read now."""
+    if args.frame is None:
+        return path
+    from particlebed.io.paths import check_input_file
+
+    check_input_file(path, "packing")
+    return read_packing_arg(path, args)
 
 
 def _packing_source(args: argparse.Namespace) -> str | None:

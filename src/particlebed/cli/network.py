@@ -3,6 +3,7 @@
 import argparse
 
 from particlebed.cli.common import (
+    add_frame_option,
     add_gas_model_option,
     add_grid_options,
     add_json_option,
@@ -79,6 +80,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "available memory)",
     )
     p.add_argument("--out", help="folder for results.json, results.csv, network.vtp, profiles.png")
+    add_frame_option(p)
     add_json_option(p, "print the result as JSON")
     p.set_defaults(func=run)
     p.set_defaults(option_defaults=option_defaults(p))
@@ -152,8 +154,13 @@ def _source(args: argparse.Namespace):
         raise ParameterError(
             "structure", "none or both", "one of PACKING or --structure sc|bcc|fcc"
         )
+    from particlebed.cli.common import refuse_inapplicable
+
+    if args.structure is not None:
+        refuse_inapplicable(
+            args, getattr(args, "option_defaults", {}), ("frame",), "only with a packing file"
+        )
     if args.structure is None:
-        from particlebed.cli.common import refuse_inapplicable
         from particlebed.io.paths import check_input_file
 
         refuse_inapplicable(
@@ -164,6 +171,10 @@ def _source(args: argparse.Namespace):
         )
 
         check_input_file(args.packing_file, "packing")
+        if args.frame is not None:
+            from particlebed.cli.common import read_packing_arg
+
+            return read_packing_arg(args.packing_file, args)
         return args.packing_file
     if args.diameter is None:
         raise ParameterError("diameter", "missing", "a diameter for the lattice, e.g. 330e-6")

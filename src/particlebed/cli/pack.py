@@ -3,7 +3,13 @@
 import argparse
 import sys
 
-from particlebed.cli.common import emit, out_lock
+from particlebed.cli.common import (
+    add_frame_option,
+    add_json_option,
+    emit,
+    out_lock,
+    read_packing_arg,
+)
 from particlebed.config import build_section, load_toml
 from particlebed.units import parse_number
 
@@ -113,7 +119,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     a.add_argument("--bin", default="0.1", help="profile bin width, D (default 0.1)")
     a.add_argument("--plot", help="write the density profiles to this PNG (default: none)")
-    a.add_argument("--json", action="store_true", help="print one JSON object")
+    add_frame_option(a)
+    add_json_option(a)
     a.set_defaults(func=run_analyze)
 
 
@@ -183,7 +190,6 @@ def run(args: argparse.Namespace) -> int:
 
 def run_analyze(args: argparse.Namespace) -> int:
     from particlebed.errors import check_range
-    from particlebed.io.packing import read_packing
     from particlebed.structure import analyze_packing
 
     margins = {
@@ -195,7 +201,7 @@ def run_analyze(args: argparse.Namespace) -> int:
         from particlebed.io.paths import check_output_file
 
         check_output_file(args.plot, "plot")
-    packing = read_packing(args.packing)
+    packing = read_packing_arg(args.packing, args)
     report = analyze_packing(
         packing,
         wall_margin_D=margins["wall_margin"],

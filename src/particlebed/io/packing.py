@@ -276,9 +276,15 @@ def read_dump(path: str | Path, frame: int = -1) -> Packing:
     return check_packing(Packing(x, r, box), str(path))
 
 
-def read_packing(path: str | Path) -> Packing:
-    """A packing from CSV (``.csv``) or a LIGGGHTS dump (anything else)."""
-    return read_csv(path) if str(path).lower().endswith(".csv") else read_dump(path)
+def read_packing(path: str | Path, frame: int | None = None) -> Packing:
+    """A packing from CSV (``.csv``) or a LIGGGHTS dump (anything else; ``frame``: which of a
+    multi-frame dump's frames, 0 the first, -1 the last, the default). A frame of a CSV file
+    is refused."""
+    if str(path).lower().endswith(".csv"):
+        if frame is not None:
+            raise ParameterError("frame", frame, "none for a CSV packing (a dump's option)")
+        return read_csv(path)
+    return read_dump(path, -1 if frame is None else frame)
 
 
 def _b64(a: np.ndarray) -> str:
