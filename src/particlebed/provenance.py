@@ -59,7 +59,8 @@ NUMERICS = {
     # the DEM bed's thermal network in a study (particlebed.network; study.network_case_key):
     # raise it with any change of the network's physics or solver that alters its numbers
     # 2: k_r at T0 (was T0 + 0.5 K), as the study's rows; k_eff_W_mK beside k_total_W_mK
-    "network": 2,
+    # 3: the gas matrix's Knudsen factor with the slit pore size 2 V / S (was 4 V / S)
+    "network": 3,
 }
 
 #: Libraries whose versions summaries record.

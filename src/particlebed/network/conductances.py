@@ -301,15 +301,19 @@ def matrix_conductance(
     is 0.7-0.85 k_g low over f = 0.3-0.5 and k_s / k_g = 10-100 (docs/network.md). A uniform
     gas of conductivity C k_g filling the bed adds exactly A_face / d per pair on its Voronoi
     (two-point flux) discretisation, for any packing; C = 1 is the dilute limit (spheres
-    vanishing, k -> k_g). The Knudsen factor l / (l + 2 g) uses the pair's hydraulic pore size
-    l = 4 V_pore / S = (2/3) (R_i + R_j) eps / (1 - eps), eps the porosity of the two spheres'
-    Voronoi cells (``PairGeometry.porosity``); the factor is the gas model's
+    vanishing, k -> k_g). The Knudsen factor l / (l + 2 g) uses the pair's pore size
+    l = 2 V_pore / S = (1/3) (R_i + R_j) eps / (1 - eps), eps the porosity of the two spheres'
+    Voronoi cells (``PairGeometry.porosity``): the width of the slit of the same volume per
+    surface (a slit of width delta has V / S = delta / 2), for which k_g / (1 + 2 g / delta)
+    is exact and which the FEM's local pore size l = d_1 + d_2 equals (the hydraulic diameter
+    4 V / S, used before, is twice that and suppressed the matrix too little in thin gas:
+    docs/network.md, "Matrix pore size"). The factor is the gas model's
     ``matrix_factor``, the same for both built-in models (a gas path through the pores
     crosses two interfaces in the jump model too)."""
     from particlebed.physics.gas_models import get_gas_model
 
     eps = geometry.porosity
-    pore = 2.0 / 3.0 * (geometry.radius_i_m + geometry.radius_j_m) * eps / (1.0 - eps)
+    pore = (geometry.radius_i_m + geometry.radius_j_m) * eps / (3.0 * (1.0 - eps))
     return (
         coefficient
         * gas_conductivity_W_mK
