@@ -49,7 +49,7 @@ def test_sizes_match_the_formulas_everywhere():
             circles.append((c, n, rho0, "threshold", s0, dm, g, region, None))
         else:
             film = (rng.uniform(0, 0.01), 0.003, 0.15, 0.25)
-            sf.film(c[None], 0.3, *film, n[None], rho0, region)
+            sf.film(c[None], 0.3, film, n[None], rho0, region)
             circles.append((c, n, rho0, "film", 0.3, 0, 0, region, film))
     buf = sf.buffer(-0.5, 2.5)
     pts = rng.uniform(-0.2, 2.2, (3, 20000))
@@ -100,7 +100,7 @@ def test_sizes_do_not_depend_on_the_cell_grid(monkeypatch):
     sf.threshold(c[:15], 0.01, 0.05, 0.3, region="gas")
     axes = rng.normal(size=(15, 3))
     axes /= np.linalg.norm(axes, axis=1)[:, None]
-    sf.film(c[15:], 0.3, 0.002, 0.003, 0.12, 0.25, axes, 0.12)
+    sf.film(c[15:], 0.3, (0.002, 0.003, 0.12, 0.25), axes, 0.12)
     # points at 0.999999-1.000001 of each threshold feature's reach (0.05 + 0.09 / 0.3)
     dirs = rng.normal(size=(15, 3))
     dirs /= np.linalg.norm(dirs, axis=1)[:, None]

@@ -1047,7 +1047,7 @@ def _size_field(g: CubeGeometry, res: MeshResolution, caps: dict | None = None) 
             sf.threshold(cp, res.rim_factor * radii, 0.0, grading, _neck_axes(g, cp), radii)
         if res.film:  # the film around each contact, h(d) ~ d^2 / (2 R*), down to the neck
             h0 = max(res.neck_factor * float(radii.min()) / res.gap_factor, res.min_size_D)
-            sf.film(cp, res.gap_factor, h0, 0.0, 0.0, 0.25, region=_film_region(res))
+            sf.film(cp, res.gap_factor, (h0, 0.0, 0.0, 0.25), region=_film_region(res))
     # narrow gaps between non-touching spheres: refine around the closest points
     pairs, gap = _pairs(g.centres_D, g.radii_D, res.gap_refine_D)
     contact_set = {(int(i), int(j)) for i, j in g.contacts}
@@ -1076,7 +1076,7 @@ def _size_field(g: CubeGeometry, res: MeshResolution, caps: dict | None = None) 
                 # the film between the spheres is h(d) ~ h0 + d^2 / (2 R*) thick at a distance
                 # d from the gap's middle: keep ``gap_factor`` x h(d) across it where it is thin
                 region = _film_region(res)
-                sf.film(mid[sel], res.gap_factor, width, 0.0, 0.0, rstar, region=region)
+                sf.film(mid[sel], res.gap_factor, (width, 0.0, 0.0, rstar), region=region)
             else:
                 # the gas film between spheres a gap g apart is thin over a radius ~ sqrt(R g);
                 # refine a ball of half that radius to the gap width (never below gap_min_size_D)

@@ -418,7 +418,7 @@ def _cap_sizes(sf: SizeField, caps: dict, res: "MeshResolution") -> None:
         centres = np.vstack([caps["cap_i"][sel], caps["cap_j"][sel]])
         axes = np.vstack([caps["u"][sel], caps["u"][sel]])
         sf.threshold(centres, res.cap_rim_factor * b, 0.0, res.grading, axes, b)
-        sf.film(centres, res.cap_film_factor, h0, a, b, rstar, axes, b, res.cap_film_region)
+        sf.film(centres, res.cap_film_factor, (h0, a, b, rstar), axes, b, res.cap_film_region)
         if res.cap_size_factor < 1.0:
             size = res.cap_size_factor * b
             sf.threshold(centres, size, b, res.grading, axes, b, res.cap_size_region)

@@ -21,6 +21,7 @@ exact (gmsh's Distance field samples curves at a fixed number of points). All le
 """
 
 import ctypes
+from typing import NamedTuple
 
 import numpy as np
 from numba import carray, cfunc, njit, types
@@ -39,6 +40,16 @@ _THRESHOLD, _FILM = 0.0, 1.0
 #: where a feature acts: everywhere, in the gas, in the spheres (each with the sphere surfaces)
 REGIONS = {"all": 0.0, "gas": 1.0, "solid": 2.0}
 _GAS, _SOLID = REGIONS["gas"], REGIONS["solid"]
+
+
+class FilmShape(NamedTuple):
+    """The film of :meth:`SizeField.film`: width ``h0`` at the circle, neck radius ``a``, cap
+    radius ``b`` and equivalent radius ``rstar`` (all in D)."""
+
+    h0: float
+    a: float
+    b: float
+    rstar: float
 
 
 class SizeField:
@@ -78,16 +89,14 @@ class SizeField:
         self,
         centres: np.ndarray,
         factor: float,
-        h0: float,
-        a: float,
-        b: float,
-        rstar: float,
+        shape: "FilmShape | tuple",
         axes: np.ndarray | None = None,
         radius: float | np.ndarray = 0.0,
         region: str = "all",
     ) -> None:
         """``factor`` x the film width h0 + ((b + d)^2 - a^2) / (2 R*) at a distance d from each
-        circle."""
+        circle (``shape``: :class:`FilmShape` (h0, a, b, R*), in D)."""
+        h0, a, b, rstar = shape
         n = len(np.asarray(centres).reshape(-1, 3))
         extra = np.tile([h0, a * a, b, 2.0 * rstar], (n, 1))
         self._add(centres, axes, radius, _FILM, factor, 0.0, 0.0, region, extra)
