@@ -275,32 +275,34 @@ def test_a_rerun_with_another_number_of_cubes_uses_exactly_its_cubes(stubbed, tm
     assert row["k_sg_W_mK"] == _case(out, 0)["k_sg_W_mK"] != k[0]  # that cube's, exactly
 
 
-def test_reproduce_cubes_are_checked_before_any_pour_and_reach_the_dem_cube(monkeypatch, tmp_path):
-    import particlebed.dem.engine
+def test_reproduce_cubes_are_checked_before_any_pour_and_reach_the_dem_cube(tmp_path):
+    from particlebed import reproduce as rp
 
     def stop(*args, **kwargs):
         raise AssertionError("poured before the cubes were checked")
 
-    monkeypatch.setattr(particlebed.dem.engine.PourSimulation, "run", stop)
-    with pytest.raises(ParameterError, match=r"cubes: invalid value 7; allowed: <= 6"):
-        rp_reproduce(tmp_path, quick=True, cubes=7)  # 1 x 1 x 6 cubes of 3 D at most
-    with pytest.raises(ParameterError, match="cubes"):
-        rp_reproduce(tmp_path, quick=True, cubes=1.5)
-    from particlebed import reproduce as rp
+    with rp.use_stages(rp.ReproduceStages(pour=stop, run=stop)):
+        with pytest.raises(ParameterError, match=r"cubes: invalid value 7; allowed: <= 6"):
+            rp_reproduce(tmp_path, quick=True, cubes=7)  # 1 x 1 x 6 cubes of 3 D at most
+        with pytest.raises(ParameterError, match="cubes"):
+            rp_reproduce(tmp_path, quick=True, cubes=1.5)
 
     study, _ = rp.task_configs(rp.ReproduceTask(23e-6, False, True, "x", cubes=2))
     assert study.cubes == 2 and study.structures == ("dem", "sc")  # the SC cell stays one
 
     order = []
-    monkeypatch.setattr(rp, "pour_task", lambda t: order.append(("pour", t.label)) or 0.0)
 
     def task(t):
         order.append(("run", t.label))
         row = {"structure": t.structure, "diameter_m": t.diameter_m, "temperature_K": 300.0}
         return [{**row, "pressure_Pa": 1e5}], {}, {}
 
-    monkeypatch.setattr(rp, "run_task", task)
-    res = rp.reproduce(tmp_path, quick=True, workers=1, progress=False, cubes=2)
+    def pour(t):
+        order.append(("pour", t.label))
+        return 0.0
+
+    with rp.use_stages(rp.ReproduceStages(pour=pour, run=task)):
+        res = rp.reproduce(tmp_path, quick=True, workers=1, progress=False, cubes=2)
     assert [o for o, _ in order[:3]] == ["pour"] * 3 and len(order) == 9  # every bed first
     assert any("mean of 2 non-overlapping cubes" in n for n in res.notes)
 

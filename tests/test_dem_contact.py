@@ -178,13 +178,11 @@ def test_carry_history_follows_a_reordering():
     np.testing.assert_array_equal(even, old_hist[[2, 1, 0]])  # a symmetric history keeps it
 
 
-def test_sorting_the_particles_does_not_change_the_motion(tmp_path):
+def test_sorting_the_particles_does_not_change_the_motion(tmp_path, short_pour):
     """A colliding cloud in random insertion order, reordered by cell at one list build, then
     continued: the same trajectories (by particle id) as without reordering, to round-off;
     forces, torques, shear histories and wall histories travel with their particles."""
-    cfg = PackingConfig(
-        diameter_m=D, n_particles=150, box_D=(5, 5, 12), insertion="cloud", max_time_s=0.04
-    )
+    cfg = short_pour(max_time_s=0.04, diameter_m=D)
     first = PourSimulation(cfg, sort_particles=False)
     first.run(progress=False)
     first.save_restart(tmp_path / "state.npz")

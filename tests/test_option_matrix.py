@@ -144,16 +144,15 @@ def test_out_is_locked_like_run(argv, tmp_path, capsys):
         holder.wait()
 
 
-def test_frame_picks_a_frame_of_a_multi_frame_dump(tmp_path, capsys):
+def test_frame_picks_a_frame_of_a_multi_frame_dump(tmp_path, capsys, grid_bed):
     """--frame N reads frame N of a LIGGGHTS dump (default the last) in network, analyze and
     conductivity; with a CSV packing it is refused."""
     import json
 
     from particlebed.io.packing import write_csv, write_dump
     from particlebed.structure import Packing
-    from study_stubs import grid_bed
 
-    large = grid_bed()
+    large = grid_bed
     low = large.positions_m[:, 2] < 5 * large.mean_diameter_m  # the lower 5 layers
     small = Packing(large.positions_m[low], large.radii_m[low], large.box_m)
     write_dump(small, tmp_path / "a.dump")

@@ -39,11 +39,11 @@ def test_tasks_cover_the_paper_grid():
     assert quick_dem.dt_fraction == 0.15 and quick_dem.n_particles == 1000
 
 
-def test_reproduce_collects_every_bed(monkeypatch, tmp_path):
+def test_reproduce_collects_every_bed(tmp_path):
     """Every structure of every bed is one task (a bed's DEM cube and SC cell run side by
     side); the rows of all of them come back."""
-    monkeypatch.setattr(rp, "run_task", _fake_task)
-    res = rp.reproduce(tmp_path, quick=True, polydisperse=True, workers=1, progress=False)
+    with rp.use_stages(rp.ReproduceStages(run=_fake_task)):
+        res = rp.reproduce(tmp_path, quick=True, polydisperse=True, workers=1, progress=False)
     assert len(res.rows) == 9  # 3 beds x (dem, sc) + 3 polydisperse beds x dem
     assert {r["structure"] for r in res.rows} == {"dem", "sc", "dem_poly"}
     assert set(res.structures) == set(rp.PAPER_D)

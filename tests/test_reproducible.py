@@ -63,19 +63,17 @@ def test_ctrl_c_stops_meshing_at_once():
             p.wait()
 
 
-def test_pour_does_not_depend_on_the_thread_count():
+def test_pour_does_not_depend_on_the_thread_count(short_pour):
     """The same pour on one and on two numba threads gives the same bed, bit for bit (with one
     force buffer per thread the summation order, and so the bed, followed the thread count:
     bulk density 0.512 against 0.565 on a tiny box)."""
     import numba
 
-    from particlebed.dem import PackingConfig, PourSimulation
+    from particlebed.dem import PourSimulation
 
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("numba has one thread here")
-    cfg = PackingConfig(
-        diameter_m=330e-6, n_particles=150, box_D=(5, 5, 12), insertion="cloud", max_time_s=0.03
-    )
+    cfg = short_pour()
     before = numba.get_num_threads()
     beds = []
     try:

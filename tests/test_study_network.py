@@ -157,7 +157,7 @@ def test_cubes_apply_to_the_fem_rows_only(stubbed, tmp_path, capsys):
         StudyConfig(model="bem")
 
 
-def test_reproduce_passes_the_model_to_the_dem_beds(monkeypatch, tmp_path):
+def test_reproduce_passes_the_model_to_the_dem_beds(tmp_path):
     from particlebed import reproduce as rp
 
     study, _ = rp.task_configs(rp.ReproduceTask(23e-6, False, True, "x", model="both"))
@@ -178,8 +178,8 @@ def test_reproduce_passes_the_model_to_the_dem_beds(monkeypatch, tmp_path):
             rows.append({**rows[0], "model": "network"})
         return [{**r, "temperature_K": 300.0, "pressure_Pa": 1e5} for r in rows], {}, {}
 
-    monkeypatch.setattr(rp, "run_task", task)
-    res = rp.reproduce(tmp_path, quick=True, workers=1, progress=False, model="both")
+    with rp.use_stages(rp.ReproduceStages(run=task)):
+        res = rp.reproduce(tmp_path, quick=True, workers=1, progress=False, model="both")
     assert [(r["structure"], r["model"]) for r in res.rows[:3]] == [
         ("dem", "fem"),
         ("dem", "network"),

@@ -15,7 +15,9 @@ last bit.
 import os
 import sys
 import time
+from collections.abc import Callable
 from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -322,6 +324,31 @@ def _workers_end_with(pool):
         raise
 
 
+@dataclass(frozen=True)
+class ReproduceStages:
+    """The two stages of a bed that :func:`reproduce` runs in this process (``workers`` 1):
+    ``pour`` (the signature of :func:`pour_task`) and ``run`` (of :func:`run_task`); None
+    stands for those. Tests pass fakes with :func:`use_stages` instead of patching this
+    module; pool and Dask workers always run the module's own functions (they are pickled by
+    name)."""
+
+    pour: Callable | None = None
+    run: Callable | None = None
+
+
+_STAGES: ContextVar["ReproduceStages | None"] = ContextVar("reproduce_stages", default=None)
+
+
+@contextmanager
+def use_stages(stages: ReproduceStages):
+    """Within the block, a one-worker :func:`reproduce` runs these stages."""
+    token = _STAGES.set(stages)
+    try:
+        yield stages
+    finally:
+        _STAGES.reset(token)
+
+
 def _run_tasks(tasks, workers, dask_address, progress, pour_first=False) -> tuple[list, dict]:
     """Results of ``run_task`` for every task (in the order they finish) and the timings of
     the pours run as tasks of their own (with ``workers`` > 1, in the pool beside the cubes; with
@@ -406,12 +433,14 @@ def _run_tasks(tasks, workers, dask_address, progress, pour_first=False) -> tupl
                         results.append(fut.result())
                         bar.update()
     else:
+        stages = _STAGES.get() or ReproduceStages()
+        pour, run = stages.pour or pour_task, stages.run or run_task
         if pour_first:  # every bed poured and its cubes placed before any meshing
             for t in tasks:
                 if t.structure in (None, "dem"):
-                    timings[f"pour_{t.label}"] = pour_task(t)
+                    timings[f"pour_{t.label}"] = pour(t)
         for t in tasks:
-            results.append(run_task(t))
+            results.append(run(t))
             bar.update()
     bar.close()
     return results, timings
