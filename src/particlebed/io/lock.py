@@ -121,8 +121,10 @@ def _check_pid(fd: int, path: Path) -> None:
 
 @contextmanager
 def folder_lock(folder: str | Path) -> Iterator[Path]:
-    """Hold the lock of output folder ``folder`` (created if missing) for the block."""
+    """Hold the lock of output folder ``folder`` (created if missing) for the block. A folder
+    the lock created and the block left empty (the run was refused) is removed again."""
     folder = Path(folder)
+    created = not folder.exists()
     folder.mkdir(parents=True, exist_ok=True)
     key = str(folder.resolve())
     path = folder / LOCK_NAME
@@ -141,3 +143,8 @@ def folder_lock(folder: str | Path) -> Iterator[Path]:
         del _HELD[key]
         path.unlink(missing_ok=True)  # before the lock goes: a waiting run re-opens the path
         os.close(fd)
+        if created:
+            try:
+                folder.rmdir()  # only if empty: nothing was written
+            except OSError:
+                pass
