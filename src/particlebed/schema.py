@@ -90,6 +90,19 @@ def list_of(parse: Callable[[Any, str], Any]) -> Callable[[Any, str], tuple]:
     return parse_list
 
 
+def triple(parse: Callable[[Any, str], Any], what: str) -> Callable[[Any, str], tuple]:
+    """A parser of three values (a TOML array, a sequence, or text "a b c" / "a,b,c") that
+    ``parse`` reads each; ``what`` names them in the error ("coordinates x y z")."""
+
+    def parse_triple(value: Any, parameter: str) -> tuple:
+        items = value if isinstance(value, list | tuple) else str(value).replace(",", " ").split()
+        if len(items) != 3:
+            raise ParameterError(parameter, value, f"three {what}")
+        return tuple(parse(v, parameter) for v in items)
+
+    return parse_triple
+
+
 def _parse_text_values(obj: Any) -> None:
     """Parse, in place, the fields given as text or as a list (``Conditions(temperature_K=
     "500C")`` in Python, as on the CLI and in TOML) with the field's own parser; values of

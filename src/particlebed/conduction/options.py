@@ -21,8 +21,8 @@ Example (a notebook)::
 from dataclasses import dataclass, replace
 
 from particlebed.errors import ParameterError, check_range
-from particlebed.schema import integer, param, text, validate
-from particlebed.units import parse_number
+from particlebed.schema import integer, param, text, triple, validate
+from particlebed.units import parse_length, parse_number
 
 #: Cube edges accepted, D (as ``edge_D`` of a study).
 EDGE_RANGE_D = (1.0, 10.0)
@@ -42,14 +42,8 @@ def _any(value, parameter: str):
     return value
 
 
-def _centre(value, parameter: str):
-    """x y z (m; text with units accepted) or None."""
-    from particlebed.units import parse_length
-
-    items = value if isinstance(value, list | tuple) else str(value).replace(",", " ").split()
-    if len(items) != 3:
-        raise ParameterError(parameter, value, "three coordinates x y z")
-    return tuple(parse_length(v, parameter) for v in items)
+#: x y z of a cube centre (m; text with units accepted)
+_centre = triple(parse_length, "coordinates x y z")
 
 
 @dataclass(frozen=True)

@@ -4,14 +4,11 @@ from dataclasses import dataclass, fields
 
 from particlebed.config import flag, integer, param, text, validate
 from particlebed.errors import ParameterError
+from particlebed.schema import triple
 from particlebed.units import parse_length, parse_number, parse_time
 
-
-def _box(value, parameter):
-    items = value if isinstance(value, list | tuple) else str(value).replace(",", " ").split()
-    if len(items) != 3:
-        raise ParameterError(parameter, value, "three numbers Lx Ly Lz in particle diameters")
-    return tuple(parse_number(v, parameter) for v in items)
+#: Lx Ly Lz of the box, in particle diameters
+_box = triple(parse_number, "numbers Lx Ly Lz in particle diameters")
 
 
 @dataclass(frozen=True)
