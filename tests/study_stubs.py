@@ -70,7 +70,8 @@ def stub_services(bulk_packing_density: float, solver, network=None):
             folder.mkdir(parents=True)
             write_csv(grid_bed(), folder / "packing.csv")
             density = {"bulk_packing_density": bulk_packing_density, "bed_packing_density": 0.5}
-            write_json(folder / "summary.json", {**density, "coordination_number": 5.0})
+            pour = {"seed": dem_config.seed, "parameters": {"diameter_m": dem_config.diameter_m}}
+            write_json(folder / "summary.json", {**density, **pour, "coordination_number": 5.0})
         return folder
 
     cube = CubePipeline(

@@ -250,3 +250,20 @@ def test_a_case_edited_by_hand_is_solved_again(stubbed, tmp_path, capsys):
     assert "sc: 1 stored conditions did not match their checksum" in err, err
     assert stubbed == [("fem", "sc")]  # that cell only: the DEM cube and the network reused
     assert again == rows
+
+
+def test_a_pour_of_another_seed_left_in_the_folder_gets_no_figure(stubbed, tmp_path, capsys):
+    """A rerun with another seed into the same folder: the report and run.json list the
+    profile figure of this run's pour only, not the earlier seed's, whose pour stays."""
+    import json
+
+    _run(tmp_path, capsys)
+    other = TINY_STUDY.replace("[dem]\n", "[dem]\nseed = 7\n")
+    _run(tmp_path, capsys, config=other)
+    out = tmp_path / "out"
+    assert len(list(out.glob("packing_*"))) == 2  # both pours are still there
+    listed = json.loads((out / "run.json").read_text())["files"]
+    profiles = [f for f in listed if f.startswith("fig2_profiles_")]
+    assert profiles == ["fig2_profiles_packing_330um_s7.png"], profiles
+    report = (out / "report.md").read_text()
+    assert "packing_330um_s7" in report and "s32452843" not in report

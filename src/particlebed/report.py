@@ -148,7 +148,7 @@ def write_study_outputs(
     if dev:
         fig.plot_deviation(dev, out / "fig5_deviation.png")
         figures.append("fig5_deviation.png")
-    for pack in sorted(out.glob("**/packing_*/summary.json")):
+    for pack in _packings_of(out, rows):
         from particlebed.io.packing import read_csv
         from particlebed.structure import analyze_packing
 
@@ -160,6 +160,32 @@ def write_study_outputs(
     report = write_report(out, rows, structures, figures, notes, timings, dev)
     write_manifest(out, ["results.csv", "results.json", *figures, "report.md"], manifest)
     return report
+
+
+def _packings_of(out: Path, rows: list[dict]) -> list[Path]:
+    """The ``summary.json`` of the pours below ``out`` that this study's DEM rows come from
+    (same diameter and seed): a pour of another seed or size left in the folder by an earlier
+    run gets no profile figure in this run's report. A summary without its seed and
+    parameters (not written by ``particlebed pack``) is taken."""
+    import json
+
+    wanted = {  # a row of several seeds (n_seeds) holds the first: they are consecutive
+        (round(float(r["diameter_m"]) * 1e9), int(r["seed"]) + k)
+        for r in rows
+        if str(r.get("structure", "")).startswith("dem") and r.get("seed") is not None
+        for k in range(int(r.get("n_seeds") or 1))
+    }
+    found = []
+    for path in sorted(out.glob("**/packing_*/summary.json")):
+        try:
+            summary = json.loads(path.read_text())
+            key = (round(float(summary["parameters"]["diameter_m"]) * 1e9), int(summary["seed"]))
+        except (OSError, ValueError, KeyError, TypeError):
+            found.append(path)
+            continue
+        if key in wanted:
+            found.append(path)
+    return found
 
 
 #: What marks a complete set of outputs: written last, removed first.
