@@ -69,3 +69,19 @@ def test_cli_rejects_bad_input_before_running(capsys):
         main(["calibrate", "-D", "23e-6", "--target-density", "0.46", "--box", "1", "8", "8"]) == 2
     )
     assert "box" in capsys.readouterr().err
+
+
+def test_a_bed_without_a_bulk_region_is_refused_before_the_first_pour():
+    """The calibration measures the bulk density: a box or particle count whose bed cannot
+    have a bulk region 2 D from the walls, floor and surface is refused before any run (it
+    was poured, and its density read from a region widened to fit)."""
+    from particlebed.calibrate import calibrate_cohesion, calibration_config
+    from particlebed.errors import ParameterError
+
+    def never(config):
+        raise AssertionError("poured before the bed was checked")
+
+    with pytest.raises(ParameterError, match=r"particles.*>= 392 in a 8 x 8 D box"):
+        calibrate_cohesion(0.55, calibration_config(330e-6, n_particles=300), measure=never)
+    with pytest.raises(ParameterError, match="box.*lateral edges >= 5 D"):
+        calibrate_cohesion(0.55, calibration_config(330e-6, box_D=(3, 3, 30)), measure=never)
