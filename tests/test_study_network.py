@@ -267,3 +267,20 @@ def test_a_pour_of_another_seed_left_in_the_folder_gets_no_figure(stubbed, tmp_p
     assert profiles == ["fig2_profiles_packing_330um_s7.png"], profiles
     report = (out / "report.md").read_text()
     assert "packing_330um_s7" in report and "s32452843" not in report
+
+
+def test_a_bed_too_small_for_the_networks_bulk_is_refused_before_the_pour(tmp_path, capsys):
+    """model network on a bed that cannot have a bulk region 2 D inside it: one line from the
+    config, before any pour (it was refused after pouring)."""
+    from particlebed.study import StudyServices, use_services
+
+    def no_pour(*args, **kwargs):
+        raise AssertionError("poured before the bed was checked")
+
+    small = TINY_STUDY.replace("n_particles = 441", "n_particles = 60")
+    with use_services(StudyServices(pour=no_pour)):
+        cfg = tmp_path / "bed.toml"
+        cfg.write_text(small)
+        assert main(["run", str(cfg), "--out", str(tmp_path / "o"), "--model", "network"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "n_particles" in err[0] and "model network" in err[0], err

@@ -216,12 +216,14 @@ def reproduce(
             ReproduceTask(d, True, quick, str(out), gas_model, **extra)
             for d in diameters or PAPER_D
         ]
-    from particlebed.study import check_cube_fits
+    from particlebed.study import check_cube_fits, check_network_fits
 
     for bed in beds:  # every bed's cube(s) must fit: estimated before the first pour
         study, dem = task_configs(bed)  # refuses model network with several cubes
         if "dem" in study.fem_structures:
             check_cube_fits(study, dem)
+        if study.network_bed:
+            check_network_fits(dem)
     tasks = [t for bed in beds for t in structure_tasks(bed)]
     if workers is None:
         workers = min(os.cpu_count() or 1, len(tasks))

@@ -223,6 +223,8 @@ def load_study(path: str | Path | None, overrides: dict | None = None):
     dem = build_section(PackingConfig, {**dem_section, "diameter_m": study.diameter_m}, None, "dem")
     if "dem" in study.fem_structures:  # the network takes the whole bed: no cube to fit
         check_cube_fits(study, dem)
+    if study.network_bed:
+        check_network_fits(dem)
     return study, dem
 
 
@@ -275,6 +277,33 @@ def check_cube_fits(study: StudyConfig, dem_config) -> None:
                 f"bed of {dem_config.n_particles} particles in a {lx:g} x {ly:g} x {lz:g} D box, "
                 f"at most {height:.3g} D high)",
             )
+
+
+def check_network_fits(dem_config) -> None:
+    """Refuse, before the pour, a bed whose thermal network can have no bulk region: the
+    network's bulk lies ``NETWORK_OPTIONS["bulk_D"]`` inside the extent of the sphere centres
+    on every side (the free surface included), so the box's lateral edges and the bed's height
+    at the loosest density (0.35) must exceed twice that plus one diameter. The poured bed is
+    checked again."""
+    need = 2 * NETWORK_OPTIONS["bulk_D"] + 1.0
+    lx, ly, lz = dem_config.box_D
+    height = min(lz, dem_config.n_particles * np.pi / 6 / (_LOOSEST_DENSITY * lx * ly))
+    if min(lx, ly) <= need:
+        raise ParameterError(
+            "[dem] box_D",
+            f"{lx:g} x {ly:g} x {lz:g}",
+            f"lateral edges above {need:g} D for model network (its bulk lies "
+            f"{NETWORK_OPTIONS['bulk_D']:g} D inside the bed's sphere centres on every side)",
+        )
+    if height <= need:
+        least = int(np.ceil(need * _LOOSEST_DENSITY * lx * ly / (np.pi / 6)))
+        raise ParameterError(
+            "[dem] n_particles",
+            dem_config.n_particles,
+            f"more than {least} in a {lx:g} x {ly:g} D box for model network (a bed above "
+            f"{need:g} D high, so that its bulk is {NETWORK_OPTIONS['bulk_D']:g} D from the "
+            "floor and the free surface)",
+        )
 
 
 @dataclass(frozen=True)
