@@ -22,6 +22,8 @@ import time
 
 import numpy as np
 
+from particlebed.network import ConditionGrid, NetworkOptions
+
 
 def tiled(packing, nx: int, ny: int):
     """``nx`` x ``ny`` copies of ``packing`` side by side in x and y."""
@@ -45,7 +47,8 @@ def one(path: str, tiles: str, conditions: int) -> dict:
     t_read = time.perf_counter() - t0
     temps = (300.15, 573.15, 973.15)[:conditions]
     t1 = time.perf_counter()
-    r = network_conductivity(pk, "silica", "N2", temps, 101325.0, directions="z", keep_fields=False)
+    grid = ConditionGrid(temps, (101325.0,))
+    r = network_conductivity(pk, grid, NetworkOptions(directions="z", keep_fields=False))
     wall = time.perf_counter() - t1
     per = r.timings_s["conditions_s"]
     return {

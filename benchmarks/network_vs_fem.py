@@ -39,6 +39,8 @@ from pathlib import Path
 
 import numpy as np
 
+from particlebed.network import ConditionGrid, NetworkOptions
+
 
 def _cases(path):
     return {
@@ -92,7 +94,7 @@ def sc(args) -> None:
     temps = sorted({T for T, _ in fem})
     press = sorted({P for _, P in fem})
     r = network_conductivity(
-        lattice_packing("sc", args.diameter, (6, 6, 6)), mat, "N2", temps, press
+        lattice_packing("sc", args.diameter, (6, 6, 6)), ConditionGrid(temps, press), None, mat
     )
     print("6-cell block, whole bed (plates) / bulk, W/m K:")
     for c in r.cases:
@@ -153,7 +155,7 @@ def cube(args) -> None:
     from particlebed.structure.packing import Packing
     from particlebed.study import CUBE_WALL_MARGIN_D
 
-    gas, gas_model, edge = "N2", "knudsen", args.edge
+    gas, gas_model, edge = args.gas, "knudsen", args.edge
     if Path(args.fem).is_dir():  # a study's bed folder: its packing, cases, gas and cube edge
         packing, fem, inputs = _bed_folder(Path(args.fem))
         gas, gas_model = inputs["study"]["gas"], inputs["study"]["gas_model"]
@@ -191,15 +193,9 @@ def cube(args) -> None:
     geom = pair_geometry(pk, mat)
     low = np.flatnonzero(x[:, 2] - r < 0)
     high = np.flatnonzero(x[:, 2] + r > e)
-    whole = network_conductivity(
-        bed,
-        mat,
-        gas,
-        sorted({T for T, _ in fem}),
-        sorted({P for _, P in fem}),
-        gas_model=gas_model,
-        keep_fields=False,
-    )
+    grid = ConditionGrid(sorted({T for T, _ in fem}), sorted({P for _, P in fem}), gas)
+    options = NetworkOptions(gas_model=gas_model, keep_fields=False)
+    whole = network_conductivity(bed, grid, options, mat)
     bulk = {(round(c.temperature_K, 2), round(c.pressure_Pa, 1)): c for c in whole.cases}
     print(
         f"cube {edge:g} D: {len(r)} spheres reach into it, {int(geom.contact.sum())} contacts; "
@@ -280,6 +276,7 @@ def main() -> None:
     b.add_argument(
         "--edge", type=float, help="cube edge, D (default 3, or the bed folder's cases' edge)"
     )
+    b.add_argument("--gas", default="N2", help="the gas of a --fem JSON (default N2)")
     args = ap.parse_args()
     (sc if args.what == "sc" else cube)(args)
 
