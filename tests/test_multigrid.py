@@ -8,6 +8,7 @@ import pytest
 import scipy.sparse as sp
 
 from particlebed.conduction import multigrid
+from particlebed.conduction.linear_solvers import classical_amg
 from particlebed.conduction.multigrid import (
     CompiledCSR,
     RowBlocks,
@@ -16,7 +17,6 @@ from particlebed.conduction.multigrid import (
     csr_matvec,
     slab_order,
 )
-from particlebed.conduction.solver import classical_amg
 from particlebed.numerics import cholesky_factor, cholesky_solve
 
 

@@ -4,7 +4,7 @@ Every field of a config dataclass is declared with :func:`~particlebed.schema.pa
 (``particlebed/schema.py``, the declarative schema: unit, range and parser of each field). The
 same checks run whether a section is built from TOML, from CLI options or in Python, and they
 run before any computation. CLI options override TOML values (:func:`build_section`);
-:func:`config_json_schema` exports the whole file's schema for editors.
+:func:`particlebed.study.config_json_schema` exports the whole file's schema for editors.
 """
 
 import dataclasses
@@ -16,10 +16,8 @@ from typing import Any, TypeVar
 from particlebed.errors import ParameterError, did_you_mean
 from particlebed.physics.conditions import BedGeometry, Conditions
 from particlebed.schema import (  # noqa: F401 - the schema, re-exported for the configs
-    _parse_text_values,
     flag,
     integer,
-    json_schema,
     list_of,
     param,
     text,

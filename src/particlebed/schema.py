@@ -195,11 +195,6 @@ def json_schema(cls: type, title: str = "") -> dict:
     }
 
 
-def field_names(cls: type) -> tuple[str, ...]:
-    """The names of the :func:`param` fields of ``cls``."""
-    return tuple(f.name for f in dataclasses.fields(cls) if f.metadata)
-
-
 #: The old keyword arguments of a grid of conditions (before ``ConditionGrid``).
 GRID_KEYWORDS = ("gas", "temperatures_K", "pressures_Pa")
 
@@ -220,7 +215,11 @@ def legacy_arguments(
     grid_cls, options_cls = classes
     conditions, options, material = given[:3]
     old: dict = {}
-    if any(isinstance(v, str) for v in given[:1]) or len(given) > 3 or _is_material(conditions):
+    # a material (a name, or an object with k_s(T)) where the grid goes: the old order
+    material_first = isinstance(conditions, str) or callable(
+        getattr(conditions, "conductivity", None)
+    )
+    if material_first or len(given) > 3:
         if sum(v is not None for v in given) > len(positional):
             raise TypeError(f"{function}() takes its old arguments as {', '.join(positional)}")
         old.update({k: v for k, v in zip(positional, given, strict=False) if v is not None})
@@ -252,8 +251,3 @@ def legacy_arguments(
     if old:
         options = replace(options, **old)
     return conditions, options, "silica" if material is None else material, kwargs
-
-
-def _is_material(value) -> bool:
-    """A material given where the grid goes: the old positional order."""
-    return type(value).__name__ == "SolidMaterial"

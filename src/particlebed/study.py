@@ -234,6 +234,13 @@ CUBE_WALL_MARGIN_D = 2.0
 _LOOSEST_DENSITY = 0.35
 
 
+def _loosest_bed_height_D(dem_config) -> float:
+    """The height (D) that the pour's spheres fill in its box at the loosest density: the
+    highest the bed can be (a full box's bed may rise above the box)."""
+    lx, ly, _ = dem_config.box_D
+    return dem_config.n_particles * np.pi / 6 / (_LOOSEST_DENSITY * lx * ly)
+
+
 def check_cube_fits(study: StudyConfig, dem_config) -> None:
     """Refuse, before the pour, a cube of ``study.edge_D`` that cannot fit the DEM bed: it must
     keep :data:`CUBE_WALL_MARGIN_D` from the side walls, the floor and the free surface, and
@@ -249,7 +256,7 @@ def check_cube_fits(study: StudyConfig, dem_config) -> None:
             f"<= {min(lx, ly) - 2 * CUBE_WALL_MARGIN_D:g} D: the cube and {CUBE_WALL_MARGIN_D:g} D "
             f"to each wall must fit the [dem] box {lx:g} x {ly:g} D",
         )
-    height = min(lz, dem_config.n_particles * np.pi / 6 / (_LOOSEST_DENSITY * lx * ly))
+    height = min(lz, _loosest_bed_height_D(dem_config))
     if height < need:
         raise ParameterError(
             "edge_D",
@@ -263,7 +270,7 @@ def check_cube_fits(study: StudyConfig, dem_config) -> None:
 
         # not capped by the box: a full box's bed rises above it (the quick 1000-sphere beds
         # reach 13.2-13.5 D in their 12 D box), so only what cannot fit is refused here
-        height = dem_config.n_particles * np.pi / 6 / (_LOOSEST_DENSITY * lx * ly)
+        height = _loosest_bed_height_D(dem_config)
         margin = 2 * CUBE_WALL_MARGIN_D
         counts = cube_grid((lx - margin, ly - margin, height - margin), study.edge_D)
         most = int(np.prod(counts))
@@ -287,7 +294,7 @@ def check_network_fits(dem_config) -> None:
     checked again."""
     need = 2 * NETWORK_OPTIONS["bulk_D"] + 1.0
     lx, ly, lz = dem_config.box_D
-    height = min(lz, dem_config.n_particles * np.pi / 6 / (_LOOSEST_DENSITY * lx * ly))
+    height = min(lz, _loosest_bed_height_D(dem_config))
     if min(lx, ly) <= need:
         raise ParameterError(
             "[dem] box_D",

@@ -3,9 +3,7 @@
 import argparse
 from pathlib import Path
 
-from particlebed.cli.common import (  # noqa: F401 - CONTACT_CHOICES, CONTACTS_HELP: importable
-    CONTACT_CHOICES,
-    CONTACTS_HELP,
+from particlebed.cli.common import (
     add_contacts_option,
     add_frame_option,
     add_gas_model_option,

@@ -208,15 +208,7 @@ class _Setup:
         """What the options objects cannot check alone (the material's and the gas tables'
         ranges at every condition), before any meshing (:class:`ParameterError`)."""
         mat = load_material(material) if isinstance(material, str) else material
-        if options.verification:
-            if options.kapitza_resistance_m2K_W is not None:
-                check_range(
-                    "interface_resistance",
-                    options.kapitza_resistance_m2K_W,
-                    0.0,
-                    None,
-                    unit=" m^2 K/W",
-                )
+        if options.verification:  # fixed conductivities: CubeOptions checked them
             return cls(mat, conditions, options)
         from particlebed.physics.gas import check_conditions, gas_species
 

@@ -20,9 +20,7 @@ import numpy as np
 import scipy.sparse as sp
 from numba import njit, prange
 
-from particlebed.physics.gas_models import GAS_MODELS, GasModel
-
-KNUDSEN = GAS_MODELS["knudsen"]
+from particlebed.physics.gas_models import KNUDSEN, GasModel
 
 
 class KnudsenOperator:

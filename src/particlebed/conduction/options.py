@@ -86,9 +86,7 @@ class CubeOptions:
             raise ParameterError("cubes", self.cubes, f"an integer >= 1 and <= {MAX_CUBES}")
         if isinstance(self.cubes, float):
             object.__setattr__(self, "cubes", integer(self.cubes, "cubes"))
-        if isinstance(self.neck, str) and self.neck not in ("jkr", "dem"):
-            object.__setattr__(self, "neck", parse_number(self.neck, "neck"))
-        validate(self)
+        validate(self)  # text with units parsed by each field's parser (the neck's: _neck)
         get_gas_model(self.gas_model)
         if self.contacts is not None and self.contacts not in CONTACT_MODELS:
             raise ParameterError("contacts", self.contacts, " or ".join(CONTACT_MODELS))
@@ -130,10 +128,6 @@ class CubeOptions:
         from particlebed.physics.gas_models import get_gas_model
 
         return get_gas_model(self.gas_model)
-
-    def with_(self, **changes) -> "CubeOptions":
-        """A copy with ``changes`` (checked again)."""
-        return replace(self, **changes)
 
 
 #: The fields of :class:`CubeOptions`, the deprecated keyword arguments of the cube functions.

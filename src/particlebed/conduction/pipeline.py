@@ -23,6 +23,7 @@ from particlebed.conduction.geometry import CubeGeometry
 from particlebed.conduction.mesh import CubeMesh, build_mesh
 from particlebed.conduction.options import CubeOptions
 from particlebed.conduction.study import ConductivityResult, cube_conductivity
+from particlebed.physics import gas as gas_library
 from particlebed.physics.conditions import ConditionGrid
 from particlebed.physics.solid import SolidMaterial
 
@@ -37,14 +38,6 @@ class MeshInfo:
     n_elements: int
 
 
-def _preload_gas() -> None:
-    """Load CoolProp on the core that the mesher's forked copy leaves idle (its import holds
-    Python's lock for seconds: done before the fork, it held up the Python work instead)."""
-    from particlebed.physics import gas
-
-    gas.preload()
-
-
 @dataclass(frozen=True)
 class CubePipeline:
     """Mesher, mesh store and solver of a cube (module docstring). ``mesher(geometry,
@@ -56,8 +49,9 @@ class CubePipeline:
     load_mesh: Callable[[Path, str], CubeMesh | None] = mesh_store.load_mesh
     save_mesh: Callable[[CubeMesh, Path, str], object] = mesh_store.save_mesh
     solver: Callable[..., tuple] = cube_conductivity
-    #: called when the mesher's forked copy leaves a core idle (the gas tables' import)
-    when_a_core_frees: Callable[[], None] | None = _preload_gas
+    #: called when the mesher's forked copy leaves a core idle: CoolProp's import, whose lock
+    #: held up the Python work when it ran before the fork
+    when_a_core_frees: Callable[[], None] | None = gas_library.preload
 
     def mesh(
         self,
@@ -107,9 +101,8 @@ class CubePipeline:
             info = MeshInfo(True, 0.0, mesh.n_elements)
         result, problem = self.solver(geometry, material, conditions, options, mesh=mesh, **run)
         if info.mesh_s and isinstance(result, ConductivityResult):
-            timings = {**result.timings_s, "total": result.timings_s.get("total", 0.0)}
-            timings["total"] += info.mesh_s
-            result = replace(result, timings_s=timings)
+            total = result.timings_s.get("total", 0.0) + info.mesh_s
+            result = replace(result, timings_s={**result.timings_s, "total": total})
         return result, problem, info
 
 

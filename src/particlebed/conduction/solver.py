@@ -31,7 +31,7 @@ import numpy as np
 import scipy.sparse as sp
 from numba import njit
 
-from particlebed.conduction.linear_solvers import SolveHints
+from particlebed.conduction.linear_solvers import SMOOTHER_BLOCKS, SolveHints
 from particlebed.conduction.mesh import CubeMesh
 
 if TYPE_CHECKING:
@@ -331,9 +331,9 @@ class ConductionProblem:
         it is computed once, for k_s = 1. ``gas_model`` gives the film's gap law
         (default the Knudsen model's: k_g / (delta + 2 g), as every built-in model's)."""
         from particlebed.conduction.subgrid import InnerProblem
-        from particlebed.physics.gas_models import GAS_MODELS
+        from particlebed.physics.gas_models import KNUDSEN
 
-        model = GAS_MODELS["knudsen"] if gas_model is None else gas_model
+        model = KNUDSEN if gas_model is None else gas_model
 
         out, vac = [], []
         for c, pair in enumerate(self.mesh.contact_classes):
@@ -681,12 +681,3 @@ def solid_pieces(mesh: CubeMesh) -> np.ndarray:
     in_solid[t.ravel()] = True
     _, label = np.unique(np.where(in_solid, label, -1), return_inverse=True)
     return np.where(in_solid, label - (0 if in_solid.all() else 1), -1)
-
-
-# the preconditioners live with the solver strategies; imported here for older callers
-from particlebed.conduction.linear_solvers import (  # noqa: E402, F401
-    PRECONDITIONERS,
-    SMOOTHER_BLOCKS,
-    classical_amg,
-    smoothed_aggregation_amg,
-)

@@ -49,9 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from particlebed.physics.gas_models import GAS_MODELS, GasModel
-
-KNUDSEN = GAS_MODELS["knudsen"]
+from particlebed.physics.gas_models import KNUDSEN, GasModel
 
 #: Default cap radius b / R (R the smaller sphere of the pair).
 CAP_RADIUS_R = 0.3

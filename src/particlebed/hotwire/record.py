@@ -11,28 +11,25 @@ from particlebed.errors import ParameterError, check_range
 SIGNALS = ("temperature_rise_K", "resistance_ohm", "voltage_V")
 
 #: The usual spellings of the columns (names and units as instruments and spreadsheets write
-#: them; compared in lower case without spaces, brackets or underscores), by canonical name.
+#: them), by canonical name; compared in lower case without spaces or underscores, and with
+#: square brackets read as parentheses (``dT [K]`` is ``dT (K)``).
 SPELLINGS = {
-    "time_s": ("time_s", "t_s", "t(s)", "t[s]", "time(s)", "time[s]", "times", "ts"),
+    "time_s": ("time_s", "t_s", "t (s)", "time (s)"),
     "temperature_rise_K": (
-        "temperature_rise_k",
-        "dt(k)",
-        "dt[k]",
-        "dt_k",
-        "deltat(k)",
-        "deltat[k]",
-        "delta_t(k)",
-        "temperaturerise(k)",
-        "temperaturerise[k]",
-        "dtk",
+        "temperature_rise_K",
+        "dT_K",
+        "dT (K)",
+        "delta_T (K)",
+        "temperature rise (K)",
     ),
-    "resistance_ohm": ("resistance_ohm", "r(ohm)", "r[ohm]", "resistance(ohm)", "r_ohm"),
-    "voltage_V": ("voltage_v", "u(v)", "u[v]", "v(v)", "voltage(v)", "voltage[v]", "u_v"),
+    "resistance_ohm": ("resistance_ohm", "R_ohm", "R (ohm)", "resistance (ohm)"),
+    "voltage_V": ("voltage_V", "U_V", "U (V)", "V (V)", "voltage (V)"),
 }
 
 
 def _squeezed(name: str) -> str:
-    return "".join(name.lower().split()).replace("_", "")
+    squeezed = "".join(name.lower().split()).replace("_", "")
+    return squeezed.replace("[", "(").replace("]", ")")
 
 
 _CANONICAL = {_squeezed(s): canon for canon, names in SPELLINGS.items() for s in names}

@@ -303,7 +303,7 @@ def network_conductivity(
     if rest:
         raise TypeError(f"network_conductivity() got unexpected keyword arguments {sorted(rest)}")
     o = options
-    directions, gas_model, cutoff, max_gap_D = o.directions, o.gas_model, o.cutoff, o.max_gap_D
+    dirs, gas_model, cutoff, max_gap_D = o.directions, o.gas_model, o.cutoff, o.max_gap_D
     plate_D, boundary, bulk_D, solver = o.plate_D, o.boundary, o.bulk_D, o.solver
     profile_bin_D, wall_bin_D, wall_range_D = o.profile_bin_D, o.wall_bin_D, o.wall_range_D
     max_memory_bytes, keep_fields = o.max_memory_bytes, o.keep_fields
@@ -316,7 +316,6 @@ def network_conductivity(
         mat.emissivity_at(t)  # k_r at T0
         for p in press:
             check_conditions(t + 0.5, p)
-    dirs = directions
     pk = _read(packing)
     if pk.n_particles < 2:
         raise ParameterError("packing", f"{pk.n_particles} sphere", "at least two spheres")

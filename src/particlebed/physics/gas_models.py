@@ -98,8 +98,9 @@ class JumpGas(GasModel):
 #: The gas models by name (``--gas-model``, ``gas_model`` of the configs); the first is the
 #: default.
 GAS_MODELS: dict[str, GasModel] = {"knudsen": KnudsenGas(), "jump": JumpGas()}
-#: The default gas model's name.
+#: The default gas model's name, and the model (the default of every function that takes one).
 DEFAULT_GAS_MODEL = "knudsen"
+KNUDSEN = GAS_MODELS[DEFAULT_GAS_MODEL]
 
 
 def gas_model_help() -> str:

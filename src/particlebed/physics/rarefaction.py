@@ -34,12 +34,8 @@ from math import log
 from particlebed.physics.gas_models import (  # noqa: F401 - the registry, re-exported
     DEFAULT_GAS_MODEL,
     GAS_MODELS,
-    gas_model_help,
     get_gas_model,
 )
-
-#: One-line description of the choice (help text of ``--gas-model``).
-GAS_MODEL_HELP = gas_model_help()
 
 
 def check_gas_model(name: str) -> str:
