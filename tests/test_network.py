@@ -262,35 +262,104 @@ def test_sc_columns_between_walls_are_their_contacts_in_series():
         network_conductivity(pk, SILICA, "N2", 300.15, 101325.0, boundary="plates")
 
 
-def test_compiled_faces_equal_the_former_numpy_faces():
-    """The numba face loop (``solver.face_radii``) gives the faces of the vectorised numpy
-    implementation it replaced (commit eadd17c, float32 sampling) on a jittered FCC block of
-    256 spheres, radii +-10 % (radical, not plain, Voronoi; second-shell pairs within the
-    0.5 D gap have empty faces), with and without the cap: the same empty faces and unbounded
-    directions, and the radii to the float32 round-off of the old code (the old code run in
-    float64 agreed to 4e-14). Reference arrays: tests/data/network_faces_numpy.npz."""
-    from pathlib import Path
+def _power_diagram_faces(x: np.ndarray, r: np.ndarray) -> dict:
+    """{(i, j): area} of the closed faces of the power (radical Voronoi) diagram, from qhull
+    alone: the lower hull of the lifted points (x, |x|^2 - R^2) is the regular triangulation;
+    each tetrahedron's power vertex solves 2 (x_k - x_a) . v = p_k - p_a; the face of an edge
+    (i, j) is the polygon of the vertices of the tetrahedra around it (kept where that ring
+    closes: every other vertex of the ring in exactly two of its tetrahedra)."""
+    from scipy.spatial import ConvexHull
 
-    from particlebed.network.solver import face_radii
+    p = (x**2).sum(axis=1) - r**2
+    hull = ConvexHull(np.column_stack([x, p]))
+    tets = hull.simplices[hull.equations[:, 3] < 0]
+    verts = np.array([np.linalg.solve(2 * (x[t[1:]] - x[t[0]]), p[t[1:]] - p[t[0]]) for t in tets])
+    ring: dict = {}
+    for k, t in enumerate(tets):
+        for a_ in range(4):
+            for b_ in range(a_ + 1, 4):
+                ring.setdefault(tuple(sorted((int(t[a_]), int(t[b_])))), []).append(k)
+    faces = {}
+    for (i, j), ks in ring.items():
+        others = np.concatenate([[v for v in tets[k] if v not in (i, j)] for k in ks])
+        if len(ks) < 3 or np.any(np.unique(others, return_counts=True)[1] != 2):
+            continue
+        v = verts[ks]
+        u = (x[j] - x[i]) / np.linalg.norm(x[j] - x[i])
+        e1 = np.cross(u, [1.0, 0, 0] if abs(u[0]) < 0.9 else [0, 1.0, 0])
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(u, e1)
+        c = v.mean(axis=0)
+        v = v[np.argsort(np.arctan2((v - c) @ e2, (v - c) @ e1))]
+        cross = sum(np.cross(v[m] - c, v[(m + 1) % len(v)] - c) for m in range(len(v)))
+        faces[(i, j)] = 0.5 * float(np.linalg.norm(cross))
+    return faces
 
-    ref = np.load(Path(__file__).parent / "data" / "network_faces_numpy.npz")
-    x, r, i, j = ref["positions"], ref["radii"], ref["i"], ref["j"]
+
+def test_faces_are_the_power_diagram_of_qhull():
+    """``solver.face_polygons`` gives the faces of the power diagram computed by qhull
+    (:func:`_power_diagram_faces`, no code shared) for every interior pair of a jittered FCC
+    block of 864 spheres with radii +-10 % (radical, not plain, Voronoi), to 1e-9; no
+    interior face of qhull's is missing from the pair list; the off-axis and empty faces are
+    there (second-shell pairs). The part within R of the axis is the exact polygon-disk
+    intersection (a Monte Carlo check on a few faces is in the next assertion)."""
+    from particlebed.network.solver import face_polygons, find_pairs
+
+    rng = np.random.default_rng(1)
+    n, a = 6, np.sqrt(2.0)
+    base = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
+    x = np.array(
+        [
+            (np.array([p, q, s]) + b) * a
+            for p in range(n)
+            for q in range(n)
+            for s in range(n)
+            for b in base
+        ]
+    )
+    x += rng.normal(0, 0.04, x.shape)
+    r = 0.5 * (1 + rng.uniform(-0.1, 0.1, len(x)))
+    i, j, _ = find_pairs(x, r, 1.0)
     dist = np.linalg.norm(x[j] - x[i], axis=1)
-    for cap, key in ((dist / np.sqrt(2.0), "rho_cap"), (None, "rho")):
-        new = face_radii(x, r, i, j, cap_m=cap)
-        old = ref[key].astype(float)
-        assert new.shape == old.shape == (1652, 16)
-        assert np.array_equal(np.isinf(new), np.isinf(old))
-        assert np.array_equal(new == 0, old == 0)
-        assert (old[:, 0] == 0).sum() == 390  # empty faces
-        ok = np.isfinite(old) & (old > 0)
-        np.testing.assert_allclose(new[ok], old[ok], rtol=1e-4)
-        # the face areas as pair_geometry takes them (directions clipped at d / sqrt(2))
-        clip = (dist / np.sqrt(2.0))[:, None]
-        area_new, area_old = (
-            np.mean(np.where(ok, np.minimum(a, clip), 0.0) ** 2, axis=1) for a in (new, old)
-        )
-        np.testing.assert_allclose(area_new, area_old, rtol=2e-6)
+    rmin = np.minimum(r[i], r[j])
+    f = face_polygons(
+        x, r, i, j, cap_m=dist, clip_radius_m=rmin, box_lo_m=x.min(0) - 0.6, box_hi_m=x.max(0) + 0.6
+    )
+    ref = _power_diagram_faces(x, r)
+    inner = np.all((x > x.min(0) + 1.5) & (x < x.max(0) - 1.5), axis=1)
+    sel = np.flatnonzero(inner[i] & inner[j])
+    expected = np.array([ref.get((int(i[k]), int(j[k])), 0.0) for k in sel])
+    np.testing.assert_allclose(f.area_m2[sel], expected, rtol=1e-9, atol=1e-12)
+    listed = set(zip(i.tolist(), j.tolist(), strict=True))
+    assert all(key in listed for key in ref if inner[key[0]] and inner[key[1]])
+    assert (f.area_m2[sel] == 0).sum() > 50  # pairs in the list that are not neighbours
+    assert ((f.area_m2[sel] > 0) & ~f.surrounds_axis[sel]).sum() > 20  # off-axis faces
+    # the part within R of the axis, by Monte Carlo over the plane's points that qhull's
+    # power diagram gives to (i, j): nearer in power to i and j than to every other sphere
+    for k in sel[f.surrounds_axis[sel]][:3]:
+        u = (x[j[k]] - x[i[k]]) / dist[k]
+        e1 = np.cross(u, [1.0, 0, 0])
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(u, e1)
+        s_ij = (dist[k] ** 2 + r[i[k]] ** 2 - r[j[k]] ** 2) / (2 * dist[k])
+        pts = rng.uniform(-rmin[k], rmin[k], (40000, 2))
+        pts = pts[np.hypot(pts[:, 0], pts[:, 1]) < rmin[k]]
+        y = x[i[k]] + s_ij * u + pts[:, :1] * e1 + pts[:, 1:] * e2
+        power = ((y[:, None, :] - x[None]) ** 2).sum(-1) - r**2
+        rest = np.delete(power, [i[k], j[k]], axis=1).min(axis=1)
+        own = power[:, i[k]] <= rest  # on the plane, power to i and to j are equal
+        mc = own.mean() * np.pi * rmin[k] ** 2
+        assert f.disk_area_m2[k] == pytest.approx(mc, abs=0.02 * np.pi * rmin[k] ** 2)
+
+
+def test_sc_block_cells_are_closed_by_the_box():
+    """The cells of an SC block's outer spheres are closed by the block's faces, so every
+    sphere has the lattice's porosity 1 - pi/6 (the box faces come from each outer sphere's
+    mirror image) and the whole block conducts as its bulk."""
+    pk = _sc(4)
+    geom = pair_geometry(pk, SILICA)
+    np.testing.assert_allclose(geom.sphere_porosity, 1 - np.pi / 6, rtol=1e-9)
+    np.testing.assert_allclose(geom.face_area_m2[geom.face_area_m2 > 1e-12 * D**2], D**2, 1e-9)
 
 
 # ---------------------------------------------------------------- the gas film

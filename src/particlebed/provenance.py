@@ -60,7 +60,9 @@ NUMERICS = {
     # raise it with any change of the network's physics or solver that alters its numbers
     # 2: k_r at T0 (was T0 + 0.5 K), as the study's rows; k_eff_W_mK beside k_total_W_mK
     # 3: the gas matrix's Knudsen factor with the slit pore size 2 V / S (was 4 V / S)
-    "network": 3,
+    # 4: exact radical Voronoi faces (polygons, neighbours within 1 D; was 16 sampled
+    # directions within 0.5 D), off-axis faces in the matrix, cells closed by the box
+    "network": 4,
 }
 
 #: Libraries whose versions summaries record.

@@ -458,7 +458,7 @@ NETWORK_OPTIONS = {
     "directions": "z",
     "boundary": "slabs",
     "cutoff": "face",
-    "max_gap_D": 0.5,
+    "max_gap_D": 1.0,
     "plate_D": 0.5,
     "bulk_D": 2.0,
     "solver": "auto",

@@ -62,7 +62,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "at most R; default) or a fraction of R in (0, 1]",
     )
     p.add_argument(
-        "--max-gap", default="0.5", help="neighbours: surface gap below this, in D (default 0.5)"
+        "--max-gap",
+        default="1.0",
+        help="neighbour search: spheres within this surface gap bound each other's Voronoi "
+        "faces, in D (default 1.0)",
     )
     p.add_argument(
         "--plate",

@@ -40,7 +40,7 @@ import numpy as np
 from particlebed.errors import ParameterError
 from particlebed.network.conductances import PairGeometry, pair_conductances, wall_conductances
 from particlebed.network.options import AXES, BOUNDARIES, NetworkOptions  # noqa: F401 - importable here
-from particlebed.network.solver import face_radii, find_pairs, prepare_hierarchy, solve_plates
+from particlebed.network.solver import face_polygons, find_pairs, prepare_hierarchy, solve_plates
 from particlebed.numerics.solvers import LinearSolver  # noqa: F401 - in docstrings
 from particlebed.physics.conditions import ConditionGrid
 from particlebed.physics.solid import SolidMaterial, load_material
@@ -564,20 +564,54 @@ def pair_geometry(
     packing: Packing,
     material: SolidMaterial,
     *,
-    max_gap_D: float = 0.5,
+    max_gap_D: float = 1.0,
     cutoff: str | float = "face",
     contact_tolerance_D: float = CONTACT_TOLERANCE_D,
 ) -> PairGeometry:
     """Neighbour pairs of ``packing`` with their JKR necks (zero load, real modulus; pairs
     closer than ``contact_tolerance_D`` D touch) and film cut-off radii (``cutoff``: "face" or a
-    fraction of min(R_i, R_j))."""
+    fraction of min(R_i, R_j)).
+
+    The spheres within the surface gap ``max_gap_D`` D of each other bound each other's radical
+    Voronoi faces; the pairs kept are those with a face (area > 0) and the contacts. At the
+    default 1 D every face of the paper's beds is the exact one (docs/network.md)."""
     from particlebed.physics.contact import effective_modulus, jkr_contact_radius
 
     x, r = packing.positions_m, packing.radii_m
     d = packing.mean_diameter_m
     i, j, gap = find_pairs(x, r, max_gap_D * d)
-    ri, rj = r[i], r[j]
+    n_real = i.size
+    # each sphere near a side of the box paired with its mirror image across it: their face
+    # is the sphere cell's face on that side (the box bounds the real faces as well)
+    reach = float(r.max())
+    lo, hi = x.min(axis=0) - reach, x.max(axis=0) + reach
+    images, origin = [], []
+    for axis in range(3):
+        for plane in (lo[axis], hi[axis]):
+            near = np.flatnonzero(np.abs(x[:, axis] - plane) < reach + 0.5 * max_gap_D * d)
+            mirrored = x[near].copy()
+            mirrored[:, axis] = 2.0 * plane - mirrored[:, axis]
+            images.append(mirrored)
+            origin.append(near)
+    origin_a = np.concatenate(origin).astype(i.dtype)
+    xa = np.concatenate([x, *images])
+    ra = np.concatenate([r, r[origin_a]])
+    ia = np.concatenate([i, origin_a])
+    ja = np.concatenate([j, x.shape[0] + np.arange(origin_a.size, dtype=i.dtype)])
+    dist_a = np.linalg.norm(xa[ja] - xa[ia], axis=1)
+    r_min_a = np.minimum(ra[ia], ra[ja])
+    area_a, rc_a = _face_area_cutoff(xa, ra, ia, ja, dist_a, r_min_a, cutoff, (lo, hi))
+    # each sphere's cell: the pyramids over its faces, those on the box included
+    side_volume = np.bincount(
+        origin_a, area_a[n_real:] * 0.5 * dist_a[n_real:] / 3.0, minlength=x.shape[0]
+    )
+    dist, r_min, area, rc = (v[:n_real] for v in (dist_a, r_min_a, area_a, rc_a))
     contact = gap < contact_tolerance_D * d
+    keep = (area > 0) | contact
+    i, j, gap, dist, r_min, area, rc, contact = (
+        v[keep] for v in (i, j, gap, dist, r_min, area, rc, contact)
+    )
+    ri, rj = r[i], r[j]
     e_star = effective_modulus(material.youngs_modulus_Pa, material.poisson_ratio)
     r_star = ri * rj / (ri + rj)
     a = np.where(
@@ -585,9 +619,6 @@ def pair_geometry(
         np.asarray(jkr_contact_radius(r_star, e_star, material.work_of_adhesion_J_m2), float),
         0.0,
     )
-    r_min = np.minimum(ri, rj)
-    dist = np.linalg.norm(x[j] - x[i], axis=1)
-    area, rc = _face_area_cutoff(x, r, i, j, dist, r_min, cutoff)
     geom = PairGeometry(
         i=i,
         j=j,
@@ -601,35 +632,45 @@ def pair_geometry(
         face_area_m2=area,
         porosity=np.zeros(i.size),
     )
-    eps = sphere_porosity(packing, geom)
-    return replace(geom, porosity=0.5 * (eps[i] + eps[j]))
+    eps = _porosity(packing, cell_volumes(packing, geom) + side_volume)
+    return replace(geom, porosity=0.5 * (eps[i] + eps[j]), sphere_porosity=eps)
 
 
-def _face_area_cutoff(x, r, i, j, dist, r_min, cutoff) -> tuple[np.ndarray, np.ndarray]:
-    """Face area A_ij and film cut-off r_c of the pairs (i, j), m^2 and m: the radical Voronoi
-    face in polar form (:func:`solver.face_radii`); directions that no neighbour bounds
-    (towards a wall, the free surface or the block's outside) end at d / 2, the inscribed
-    radius of a simple-cubic face, and no direction reaches beyond d / sqrt(2), its corner (a
-    face open on one side would otherwise run out along its open edges). r_c: the radius of
-    equal area of the face clipped to the circle of the smaller radius, or ``cutoff`` times
-    that radius."""
-    cap = dist / np.sqrt(2.0)
-    rho = face_radii(x, r, i, j, cap_m=cap)
-    rho = np.where(np.isfinite(rho), np.minimum(rho, cap[:, None]), (0.5 * dist)[:, None])
-    area = np.pi * np.mean(rho**2, axis=1)
+def _face_area_cutoff(x, r, i, j, dist, r_min, cutoff, box=None) -> tuple[np.ndarray, np.ndarray]:
+    """Face area A_ij and film cut-off r_c of the pairs (i, j), m^2 and m: the exact radical
+    Voronoi face (:func:`solver.face_polygons`), bounded by ``box`` (lo, hi; default the box
+    of the centres widened by the largest radius: the walls of a poured bed, the top of its
+    highest sphere, the outer faces of a lattice block) and within d of the axis (the polygon
+    the faces are clipped from: no face of the paper's beds reaches it,
+    tests/test_network.py). r_c: the radius of equal area of the face's part within the
+    smaller radius, or ``cutoff`` times that radius; 0 where the face does not contain the
+    axis point (an off-axis neighbour: gas matrix, no film)."""
+    if box is None:
+        reach = float(r.max())
+        box = (x.min(axis=0) - reach, x.max(axis=0) + reach)
+    faces = face_polygons(
+        x, r, i, j, cap_m=dist, clip_radius_m=r_min, box_lo_m=box[0], box_hi_m=box[1]
+    )
+    area = faces.area_m2
     if cutoff == "face":
-        rc = np.sqrt(np.mean(np.minimum(rho, r_min[:, None]) ** 2, axis=1))
+        rc = np.where(faces.surrounds_axis, np.sqrt(faces.disk_area_m2 / np.pi), 0.0)
     else:
-        rc = np.where(area > 0, float(cutoff) * r_min, 0.0)
+        rc = np.where(faces.surrounds_axis & (area > 0), float(cutoff) * r_min, 0.0)
     return area, rc
 
 
 def sphere_porosity(packing: Packing, geom: PairGeometry) -> np.ndarray:
-    """Porosity of each sphere's radical Voronoi cell (:func:`cell_volumes`), clipped to
-    0.2..0.9 (0.9 where a cell is open: no faces)."""
-    cells = cell_volumes(packing, geom)
+    """Porosity of each sphere's radical Voronoi cell, clipped to 0.2..0.9 (0.9 where a cell
+    has no faces): ``geom.sphere_porosity`` where :func:`pair_geometry` found it (the cells
+    closed by the box), else from the pairs' faces alone (:func:`cell_volumes`)."""
+    if geom.sphere_porosity is not None:
+        return geom.sphere_porosity
+    return _porosity(packing, cell_volumes(packing, geom))
+
+
+def _porosity(packing: Packing, cells_m3: np.ndarray) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
-        eps = 1.0 - 4.0 / 3.0 * np.pi * packing.radii_m**3 / cells
+        eps = 1.0 - 4.0 / 3.0 * np.pi * packing.radii_m**3 / cells_m3
     return np.clip(np.nan_to_num(eps, nan=0.9), 0.2, 0.9)
 
 
@@ -652,7 +693,7 @@ def wall_pairs(
     wall_m: float,
     *,
     sphere_porosity_: np.ndarray | None = None,
-    max_gap_D: float = 0.5,
+    max_gap_D: float = 1.0,
     cutoff: str | float = "face",
     contact_tolerance_D: float = CONTACT_TOLERANCE_D,
 ) -> WallPairs:

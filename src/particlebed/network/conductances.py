@@ -89,7 +89,8 @@ class PairGeometry:
     ``neck_radius_m``: JKR neck radius (0 without contact); ``cutoff_radius_m``: r_c, where the
     pair's film ends; ``offset_m``: x_j - x_i (N x 3); ``face_area_m2``: area of the pair's
     radical Voronoi face (0: not Voronoi neighbours, no gas); ``porosity``: mean porosity of
-    the two spheres' Voronoi cells (clipped to 0.2..0.9 where a cell is open)."""
+    the two spheres' Voronoi cells (clipped to 0.2..0.9 where a cell is open);
+    ``sphere_porosity``: each sphere's (None where not known)."""
 
     i: np.ndarray
     j: np.ndarray
@@ -102,6 +103,7 @@ class PairGeometry:
     offset_m: np.ndarray
     face_area_m2: np.ndarray
     porosity: np.ndarray
+    sphere_porosity: np.ndarray | None = None
 
     @property
     def distance_m(self) -> np.ndarray:

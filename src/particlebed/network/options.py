@@ -55,7 +55,8 @@ class NetworkOptions:
     :class:`~particlebed.physics.gas_models.GasModel` (both built-in ones give k_g / (h + 2 g)
     across a thin gap; they differ in the outer film). ``cutoff``: where a pair's gas film
     ends, "face" (the radical Voronoi face) or a fraction of min(R_i, R_j) in (0, 1].
-    ``max_gap_D``: pairs with a surface gap below this are neighbours (D). ``boundary``:
+    ``max_gap_D``: reach of the neighbour search (D): spheres within this surface gap bound
+    each other's radical Voronoi faces, and the pairs with a face are the network's. ``boundary``:
     "slabs" (the spheres within ``plate_D`` of each end isothermal) or "walls" (isothermal
     plane walls against the outermost spheres). ``bulk_D``, ``profile_bin_D``,
     ``wall_bin_D``, ``wall_range_D``: bulk margin, k(z) slab, wall band, wall profile range
@@ -68,7 +69,7 @@ class NetworkOptions:
     directions: tuple = param(("z",), parse=_directions, doc="heat-flow directions x, y, z")
     gas_model: object = param("knudsen", parse=_as_is, doc="a registered gas model")
     cutoff: object = param("face", parse=_cutoff, doc="face or a fraction of R in (0, 1]")
-    max_gap_D: float = param(0.5, "D", 0.0, 1.0, low_inclusive=False, doc="neighbour gap")
+    max_gap_D: float = param(1.0, "D", 0.0, 2.0, low_inclusive=False, doc="neighbour search reach")
     plate_D: float = param(0.5, "D", 0.0, 5.0, low_inclusive=False, doc="isothermal slabs")
     boundary: str = param("slabs", parse=text, doc="slabs or walls")
     bulk_D: float = param(2.0, "D", 0.0, 20.0, doc="bulk region's margin")

@@ -4,15 +4,12 @@ Vectorised numpy / scipy (a k-d tree for the neighbours, no Python loop over pai
 compiled (numba) loop for the Voronoi faces:
 
 - :func:`find_pairs`: every pair whose surface gap is below ``max_gap_m`` (cKDTree).
-- :func:`face_radii`: where each pair's gas film ends, r_c: the inscribed radius of the pair's
-  face in the radical (power) Voronoi tessellation, seen from the pair axis, at most the smaller
-  radius (beyond R the lines parallel to the axis no longer meet both spheres). For neighbours
-  k of sphere i, the face of (i, j) lies on the radical plane at s_ij = (d_ij^2 + R_i^2 -
-  R_j^2) / (2 d_ij) from x_i, and the plane of (i, k) cuts it at the distance
-  t_k = (s_ik - cos(theta) s_ij) / sin(theta) from the axis (theta: angle between the two
-  pair directions); r_face = min over k of t_k, over the neighbours of both spheres. For equal
-  spheres at equal distances t = (d/2) tan(theta/2): R for the simple-cubic lattice
-  (theta = 90 deg). A pair whose face is empty (t < 0: not a Voronoi neighbour) carries no gas.
+- :func:`face_polygons`: each pair's face of the radical (power) Voronoi tessellation, exactly:
+  the polygon of the pair's radical plane that the radical planes of the two spheres' other
+  neighbours leave (half-plane clipping), its area and its part within the smaller radius of
+  the axis (where the film reaches; beyond R the lines parallel to the axis no longer meet
+  both spheres). A face that does not contain the axis point (an off-axis neighbour) has no
+  film but keeps its area (the gas matrix).
 - :func:`laplacian` and :func:`solve_plates`: the weighted graph Laplacian, nodes of the two
   plates held at 0 and 1, the rest solved by conjugate gradients preconditioned by pyamg's
   smoothed aggregation, with the inner products and the coarsest level's solve of
@@ -33,11 +30,6 @@ from scipy.spatial import cKDTree
 
 #: Relative residual of AMG-preconditioned CG (the flux balance is then ~1e-9).
 CG_RTOL = 1e-11
-#: Directions in which each pair's Voronoi face is sampled (:func:`face_radii`).
-FACE_ANGLES = 16
-#: Turn of the sampling directions, in steps: a square face seen in a frame along the
-#: lattice axes is sampled exactly (root of the polar-sum error at 16 directions).
-FACE_TURN = 0.2091444546
 
 
 def find_pairs(
@@ -60,44 +52,63 @@ def find_pairs(
     return i[keep], j[keep], gap[keep]
 
 
-def face_radii(
+@dataclass(frozen=True)
+class FacePolygons:
+    """The pairs' radical (power) Voronoi faces, exactly (SI units, one entry per pair):
+    ``area_m2``, the face's area; ``disk_area_m2``, the area of its part within
+    ``clip_radius_m`` of the pair axis (the film's reach); ``surrounds_axis``: the face
+    contains the axis point (False for off-axis neighbours, whose face lies beside the axis;
+    an empty face has area 0)."""
+
+    area_m2: np.ndarray
+    disk_area_m2: np.ndarray
+    surrounds_axis: np.ndarray
+
+
+def face_polygons(
     positions_m: np.ndarray,
     radii_m: np.ndarray,
     i: np.ndarray,
     j: np.ndarray,
-    n_angles: int = FACE_ANGLES,
-    cap_m: np.ndarray | None = None,
-) -> np.ndarray:
-    """The pairs' radical Voronoi faces in polar form around the pair axis: for each pair and
-    each of ``n_angles`` directions in the face plane, the distance from the axis to the face's
-    edge, m (pairs x n_angles; ``inf`` where no neighbour bounds it, 0 where the face is empty).
+    *,
+    cap_m: np.ndarray,
+    clip_radius_m: np.ndarray,
+    box_lo_m: np.ndarray,
+    box_hi_m: np.ndarray,
+    faces_of: np.ndarray | None = None,
+) -> FacePolygons:
+    """The exact radical Voronoi faces of the pairs (i, j), as polygons in their planes.
 
     The face of (i, j) lies on the radical plane, s_ij = (d_ij^2 + R_i^2 - R_j^2) / (2 d_ij)
-    from x_i; the plane of another neighbour k of i cuts it on the line at t_k = (s_ik -
-    cos(theta) s_ij) / sin(theta) from the axis, in the in-plane direction of k (theta: angle
-    between the pair directions), so the edge in direction phi is at min_k t_k / cos(phi -
-    phi_k) over the k with cos(phi - phi_k) > 0. Neighbours of j bound the same face from
-    the other side; the pair takes the smaller of the two. A face that does not surround the
-    axis point (some t_k <= 0) is taken as empty. ``cap_m`` (per pair): planes farther than
-    this are skipped (they cannot bound a face that is clipped there anyway). Sampled at
-    :data:`FACE_ANGLES` directions, turned by :data:`FACE_TURN`, a face's area (pi times the mean of
-    rho^2) is within -2.4..+4.9 % for a square (any rotation), unbiased on average.
+    from x_i along the pair axis. Every other neighbour k of i (or of j) keeps the half of
+    it nearer to i in power, (y - x_i) . u_ik <= s_ik: a half-plane of the face plane. The
+    face is the polygon that all of them leave, clipped (Sutherland-Hodgman, float64) from
+    the regular 12-gon circumscribing the circle of radius ``cap_m`` about the axis (a face
+    open on a side of the bed would otherwise run out along its open edges) and by the box
+    ``box_lo_m`` .. ``box_hi_m`` (m, 3 each: the bed's walls, its free surface, the outer
+    faces of a lattice block). Exact for every face whose bounding neighbours are in the pair
+    list and whose vertices lie within ``cap_m``; tests/test_network.py checks it against the
+    power diagram from qhull (the lower convex hull of the lifted points (x, |x|^2 - R^2)).
 
+    ``disk_area_m2`` is the polygon's intersection with the disk of radius ``clip_radius_m``
+    about the axis, exactly (per edge, the triangle from the axis point cut by the circle).
     The neighbours k are those of the pair list itself (every sphere's pairs, in a CSR
-    adjacency); the loop over pairs and their neighbours is compiled (:func:`_face_kernel`,
-    numba, one thread), float64 throughout."""
+    adjacency); ``faces_of`` (pair indices, default all) selects the pairs whose faces are
+    computed (the others only bound them; their entries stay 0). The loop over pairs and
+    their neighbours is compiled (:func:`_face_kernel`, numba, one thread)."""
     x = np.ascontiguousarray(positions_m, dtype=float)
     r = np.ascontiguousarray(radii_m, dtype=float)
     i = np.ascontiguousarray(i, dtype=np.int64)
     j = np.ascontiguousarray(j, dtype=np.int64)
     n_pairs = i.size
+    area = np.zeros(n_pairs)
+    disk = np.zeros(n_pairs)
+    around = np.zeros(n_pairs, dtype=np.bool_)
     if n_pairs == 0:
-        return np.zeros((0, n_angles))
-    cap = (
-        np.full(n_pairs, np.inf)
-        if cap_m is None
-        else np.ascontiguousarray(np.broadcast_to(cap_m, (n_pairs,)), dtype=float)
-    )
+        return FacePolygons(area, disk, around)
+    cap = np.ascontiguousarray(np.broadcast_to(cap_m, (n_pairs,)), dtype=float)
+    clip = np.ascontiguousarray(np.broadcast_to(clip_radius_m, (n_pairs,)), dtype=float)
+    box = np.ascontiguousarray(np.stack([box_lo_m, box_hi_m]), dtype=float)
     # directed edges (i -> j, then j -> i) grouped by their source: CSR adjacency
     src = np.concatenate([i, j])
     dst = np.concatenate([j, i])
@@ -111,28 +122,93 @@ def face_radii(
     unit = vec / d[:, None]
     plane = (d**2 + r[src[order]] ** 2 - r[nbr] ** 2) / (2.0 * d)
     del vec, d, src, dst, order
-    # the sampling directions: the same for every pair (so that a lattice stays isotropic),
-    # turned by FACE_TURN of a step, where a square face in the frame of a lattice axis
-    # comes out exact (16 directions: +4.9 % without the turn); for faces at random
-    # orientation the polar sum is unbiased (mean error 2e-5 for squares and hexagons)
-    phi = 2.0 * np.pi * (np.arange(n_angles) + FACE_TURN) / n_angles
-    out = np.empty((n_pairs, n_angles))
-    _face_kernel(x, r, i, j, cap, start, nbr, unit, plane, np.cos(phi), np.sin(phi), out)
-    return out
+    which = np.arange(n_pairs) if faces_of is None else np.asarray(faces_of, np.int64)
+    _face_kernel(x, r, i, j, which, cap, clip, box, start, nbr, unit, plane, area, disk, around)
+    return FacePolygons(area, disk, around)
+
+
+#: Sides of the polygon a face is clipped from (:func:`face_polygons`); at most this many
+#: plus one per clipping half-plane are kept.
+_START_SIDES = 12
+_MAX_VERTICES = 128
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def _face_kernel(x, r, pi, pj, cap, start, nbr, unit, plane, cos_m, sin_m, out):  # noqa: PLR0913
-    """Fill ``out`` (pairs x angles) for :func:`face_radii`: per pair its in-plane frame, then
-    both directed edges (i -> j over the neighbours of i, j -> i over those of j)."""
-    n_ang = cos_m.size
+def _clip_half_plane(px, py, n, ca, cb, cc, qx, qy):  # noqa: PLR0913
+    """Sutherland-Hodgman: the polygon (px, py)[:n] clipped to ca x + cb y <= cc, written to
+    (qx, qy); returns its vertex count."""
+    m = 0
+    if n == 0:
+        return 0
+    prev = n - 1
+    dp = ca * px[prev] + cb * py[prev] - cc
+    for k in range(n):
+        dk = ca * px[k] + cb * py[k] - cc
+        if (dk <= 0.0) != (dp <= 0.0):
+            t = dp / (dp - dk)
+            if m < qx.size:
+                qx[m] = px[prev] + t * (px[k] - px[prev])
+                qy[m] = py[prev] + t * (py[k] - py[prev])
+                m += 1
+        if dk <= 0.0 and m < qx.size:
+            qx[m] = px[k]
+            qy[m] = py[k]
+            m += 1
+        prev = k
+        dp = dk
+    return m
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def _triangle_in_disk(ax, ay, bx, by, rad):
+    """Signed area of the triangle (0, a, b) inside the disk of radius ``rad`` about 0."""
+    r2 = rad * rad
+    dx, dy = bx - ax, by - ay
+    aa = dx * dx + dy * dy
+    if aa == 0.0:
+        return 0.0
+    bb = ax * dx + ay * dy
+    cc = ax * ax + ay * ay - r2
+    disc = bb * bb - aa * cc
+    # the segment's pieces: [0, t1], [t1, t2], [t2, 1] with the chord inside the circle
+    t1, t2 = 1.0, 1.0
+    if disc > 0.0:
+        sq = np.sqrt(disc)
+        t1 = min(max((-bb - sq) / aa, 0.0), 1.0)
+        t2 = min(max((-bb + sq) / aa, 0.0), 1.0)
+    else:
+        t1, t2 = 0.0, 0.0
+    total = 0.0
+    ts = (0.0, t1, t2, 1.0)
+    for k in range(3):
+        s0, s1 = ts[k], ts[k + 1]
+        if s1 <= s0:
+            continue
+        ux, uy = ax + s0 * dx, ay + s0 * dy
+        vx, vy = ax + s1 * dx, ay + s1 * dy
+        cross = ux * vy - uy * vx
+        if k == 1 and disc > 0.0:  # the chord, inside the circle: the straight triangle
+            total += 0.5 * cross
+        else:  # outside the circle: the circular sector
+            total += 0.5 * r2 * np.arctan2(cross, ux * vx + uy * vy)
+    return total
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def _face_kernel(x, r, pi, pj, which, cap, clip, box, start, nbr, unit, plane, area, disk, around):  # noqa: PLR0913
+    """Fill ``area``, ``disk`` and ``around`` for :func:`face_polygons`: per pair its in-plane
+    frame, the starting polygon, then the half-planes of both spheres' other neighbours (i's
+    first, then j's) and of the box."""
+    px = np.empty(_MAX_VERTICES)
+    py = np.empty(_MAX_VERTICES)
+    qx = np.empty(_MAX_VERTICES)
+    qy = np.empty(_MAX_VERTICES)
     ue = np.empty(3)
     pv = np.empty(3)
     qv = np.empty(3)
-    for p in range(pi.size):
+    n0 = _START_SIDES
+    for p in which:
         a, b = pi[p], pj[p]
-        for m in range(n_ang):
-            out[p, m] = np.inf
         dx = x[b, 0] - x[a, 0]
         dy = x[b, 1] - x[a, 1]
         dz = x[b, 2] - x[a, 2]
@@ -152,7 +228,14 @@ def _face_kernel(x, r, pi, pj, cap, start, nbr, unit, plane, cos_m, sin_m, out):
         qv[1] = az * pv[0] - ax * pv[2]
         qv[2] = ax * pv[1] - ay * pv[0]
         s_ab = (dist * dist + r[a] ** 2 - r[b] ** 2) / (2.0 * dist)
-        empty = False
+        # the starting polygon: the regular n0-gon whose sides touch the circle of radius cap
+        reach = cap[p] / np.cos(np.pi / n0)
+        for m in range(n0):
+            phi = 2.0 * np.pi * (m + 0.5) / n0
+            px[m] = reach * np.cos(phi)
+            py[m] = reach * np.sin(phi)
+        n = n0
+        inside = True
         for side in range(2):
             if side == 0:
                 src, other, s_e, sign = a, b, s_ab, 1.0
@@ -160,42 +243,42 @@ def _face_kernel(x, r, pi, pj, cap, start, nbr, unit, plane, cos_m, sin_m, out):
                 src, other, s_e, sign = b, a, dist - s_ab, -1.0
             ue[0], ue[1], ue[2] = sign * ax, sign * ay, sign * az
             for f in range(start[src], start[src + 1]):
-                if nbr[f] == other:
+                if nbr[f] == other or n == 0:
                     continue
                 cos = ue[0] * unit[f, 0] + ue[1] * unit[f, 1] + ue[2] * unit[f, 2]
-                sin = np.sqrt(max(1.0 - cos * cos, 0.0))
-                s_f = plane[f]
-                if sin <= 1e-9:
-                    # collinear: a nearer plane in front leaves no face around the axis
-                    if s_f < cos * s_e:
-                        empty = True
-                        break
+                ca = unit[f, 0] * pv[0] + unit[f, 1] * pv[1] + unit[f, 2] * pv[2]
+                cb = unit[f, 0] * qv[0] + unit[f, 1] * qv[1] + unit[f, 2] * qv[2]
+                cc = plane[f] - cos * s_e
+                if cc <= 1e-9 * abs(s_e):
+                    inside = False  # the axis point is not in this sphere's part
+                if cc >= np.sqrt(ca * ca + cb * cb) * reach:
+                    continue  # the line lies beyond the starting polygon
+                n = _clip_half_plane(px, py, n, ca, cb, cc, qx, qy)
+                px, qx = qx, px
+                py, qy = qy, py
+        # the box: x0 + alpha p + beta q within lo .. hi along each axis
+        for c in range(3):
+            x0 = x[a, c] + s_ab * (dx, dy, dz)[c] / dist
+            for hi in range(2):
+                sgn = 1.0 if hi else -1.0
+                cc = sgn * (box[hi, c] - x0)
+                ca, cb = sgn * pv[c], sgn * qv[c]
+                if n == 0 or cc >= np.sqrt(ca * ca + cb * cb) * reach:
                     continue
-                t = (s_f - cos * s_e) / sin
-                # a plane on or in front of the axis point: the pair is at most an edge (or
-                # off-axis) neighbour, and its gas belongs to the faces beside it
-                if t <= 1e-9 * abs(s_e):
-                    empty = True
-                    break
-                if t >= cap[p]:  # only planes nearer than the cap can bound the face
-                    continue
-                ck = 0.0
-                sk = 0.0
-                for c in range(3):
-                    inplane = (unit[f, c] - cos * ue[c]) / sin
-                    ck += inplane * pv[c]
-                    sk += inplane * qv[c]
-                for m in range(n_ang):
-                    proj = ck * cos_m[m] + sk * sin_m[m]
-                    if proj > 1e-6:
-                        val = t / proj
-                        if val < out[p, m]:
-                            out[p, m] = val
-            if empty:
-                break
-        if empty:
-            for m in range(n_ang):
-                out[p, m] = 0.0
+                if cc <= 0.0:
+                    inside = False
+                n = _clip_half_plane(px, py, n, ca, cb, cc, qx, qy)
+                px, qx = qx, px
+                py, qy = qy, py
+        tot = 0.0
+        dsk = 0.0
+        for m in range(n):
+            k = (m + 1) % n
+            tot += 0.5 * (px[m] * py[k] - px[k] * py[m])
+            dsk += _triangle_in_disk(px[m], py[m], px[k], py[k], clip[p])
+        area[p] = max(tot, 0.0)
+        disk[p] = min(max(dsk, 0.0), area[p])
+        around[p] = inside and n > 0
 
 
 def laplacian(n_nodes: int, i: np.ndarray, j: np.ndarray, h: np.ndarray) -> sparse.csr_matrix:
