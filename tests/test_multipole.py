@@ -1,4 +1,4 @@
-"""Rayleigh multipole reference for simple-cubic arrays (physics.lattice_multipole)."""
+"""Rayleigh multipole reference for cubic arrays of spheres (physics.lattice_multipole)."""
 
 import numpy as np
 import pytest
@@ -78,3 +78,48 @@ def test_converges_in_the_order_and_scales_with_the_matrix():
 def test_touching_spheres_are_refused():
     with pytest.raises(ParameterError, match="volume_fraction"):
         lm.simple_cubic_multipole(0.53, 10.0, 1.0)
+
+
+# ---------------------------------------------------------------- body- and face-centred cubic
+
+
+@pytest.mark.parametrize("lattice", ["bcc", "fcc"])
+def test_bcc_fcc_lattice_sums_do_not_depend_on_the_direct_sum_cube(lattice):
+    """The weighted cube of whole cells and the continuum tail replace the far lattice: the
+    direct-sum size must not matter (S_4, S_6, S_8 and an M = 4 term)."""
+    for order, m in ((4, 0), (6, 0), (8, 0), (4, 4)):
+        small, large = (lm.cubic_lattice_sum(order, m, lattice, h).real for h in (6, 10))
+        assert small == pytest.approx(large, rel=1e-6, abs=1e-9)
+
+
+@pytest.mark.parametrize("lattice,coefficient", [("sc", 1.305), ("bcc", 0.129), ("fcc", 0.0752)])
+def test_rayleigh_coefficient_of_each_lattice(lattice, coefficient):
+    """The f^(10/3) coefficient of k = 1 + 3 f / (1/beta - f - c beta_3 f^(10/3)) for perfect
+    conductors, the lattice's octupole interaction: 1.305 (SC, Rayleigh 1892), 0.129 (BCC)
+    and 0.0752 (FCC) as published by McKenzie, McPhedran and Derrick (1978) and Sangani and
+    Acrivos (1983), from the octupole-truncated system at f = 1e-3."""
+    s, f = 1e9, 1e-3
+    beta, beta3 = (s - 1) / (s + 2), (s - 1) / (s + 4 / 3)
+    k = lm._solve(s, f, 3, lattice)
+    assert (1 / beta - f - 3 * f / (k - 1)) / (beta3 * f ** (10 / 3)) == pytest.approx(
+        coefficient, rel=0.005
+    )
+
+
+@pytest.mark.parametrize("lattice", ["bcc", "fcc"])
+def test_bcc_fcc_within_the_hashin_shtrikman_bounds(lattice):
+    """Every cubic array is isotropic and obeys the Hashin-Shtrikman bounds (the lower one is
+    Maxwell-Garnett); dilute arrays are Maxwell-Garnett; equal phases give the phase."""
+    for f in (0.2, 0.5, 0.6):
+        for ratio in (10.0, 100.0):
+            k = lm.cubic_multipole(lattice, f, ratio, 1.0).k_eff_W_mK
+            upper = ratio + (1 - f) / (1 / (1.0 - ratio) + f / (3 * ratio))
+            assert maxwell_garnett(f, ratio, 1.0) < k < upper
+    assert lm.cubic_multipole(lattice, 1e-3, 10.0, 1.0).k_eff_W_mK == pytest.approx(
+        maxwell_garnett(1e-3, 10.0, 1.0), rel=1e-8
+    )
+    assert lm.cubic_multipole(lattice, 0.5, 2.5, 2.5).k_eff_W_mK == pytest.approx(2.5, rel=1e-12)
+    with pytest.raises(ParameterError, match="volume_fraction"):
+        lm.cubic_multipole(lattice, lm.CLOSE_PACKED[lattice], 10.0, 1.0)
+    with pytest.raises(ParameterError, match="lattice"):
+        lm.cubic_multipole("hcp", 0.3, 10.0, 1.0)
