@@ -130,17 +130,25 @@ def _bed_folder(folder: Path) -> tuple[Path, dict, dict]:
 
 def _pathway_shares(geom, pc, temperature) -> tuple[float, float, float]:
     """Shares of the network's heat flux (the pairs' dipoles along z, which make up the mean
-    flux) through the neck (with its spreading), the films (near-contact and outer) and the gas
-    matrix: each pair's heat splits in the ratio of its parallel branches."""
+    flux) through the neck (with its spreading), the gas films (near-contact and radial tubes)
+    and the gas matrix: each pair's heat splits in the ratio of its parallel branches."""
+    neck, near, tubes, matrix = pathway_shares(geom, pc, temperature)
+    return neck, near + tubes, matrix
+
+
+def pathway_shares(geom, pc, temperature, weight=None) -> tuple[float, float, float, float]:
+    """Shares of the network's heat flux along z (the pairs' dipoles, times ``weight`` per
+    pair if given) through the neck (with its spreading), the near-contact film, the radial
+    tubes and the gas matrix, the parallel branches of 1 / (1 / (half + matrix) + body)."""
     q = pc.total_W_K * np.nan_to_num(temperature[geom.i] - temperature[geom.j])
-    dip = q * geom.offset_m[:, 2]
+    dip = q * geom.offset_m[:, 2] * (1.0 if weight is None else weight)
+    surface = pc.half_space_W_K + pc.matrix_W_K
     with np.errstate(divide="ignore", invalid="ignore"):
-        f_matrix = np.where(pc.total_W_K > 0, pc.matrix_W_K / pc.total_W_K, 0.0)
-        half = pc.half_space_W_K
-        f_neck = np.where(half > 0, (half - pc.gas_W_K) / half, 0.0) * (1.0 - f_matrix)
-    f_film = 1.0 - f_matrix - f_neck
+        share = [np.where(surface > 0, v / surface, 0.0) for v in (
+            pc.half_space_W_K - pc.gas_W_K, pc.gas_W_K - pc.tubes_W_K, pc.tubes_W_K,
+            pc.matrix_W_K)]  # fmt: skip
     total = dip.sum()
-    return tuple(float((dip * f).sum() / total) for f in (f_neck, f_film, f_matrix))
+    return tuple(float((dip * f).sum() / total) for f in share)
 
 
 def cube(args) -> None:

@@ -188,10 +188,12 @@ def test_sphere_wall_conductance_against_closed_forms():
     in vacuum the neck 4 k_s a (Holm, one half-space) in series with the body,
     1 / (1 / (4 k_s a) + (ln(R / a) + 1/2) / (4 pi k_s R)), with the zero-load JKR neck of a
     sphere on a plane (R* = R: 2^(2/3) times a sphere pair's); with gas (jump model, no
-    matrix term) at a gap delta the film to the plane with the exact gap, 2 pi k_g [c ln(c /
-    (c - R)) - R], c = delta + R + 2 g (integral of 2 pi r k_g / (delta + R - sqrt(R^2 - r^2)
-    + 2 g) over the sphere's face, r_c = R for a lone sphere), approached as k_s / k_g grows
-    (the solid's spreading and body resistance vanish like k_g / k_s)."""
+    matrix term) at a gap delta the radial tubes from the sphere to its face on the plane
+    (quad over the face, the square of the lone sphere's box, whose circles' angles are
+    closed-form: k_g / (Lambda + 2 g J) per area, Lambda = rho^2 (rho - R) / (s R),
+    J = rho^3 / (s R^2), s = R + delta: the image pair's jump 2 g puts one at the wall too),
+    approached as k_s / k_g grows (the solid's spreading and body resistance vanish like
+    k_g / k_s)."""
     from particlebed.network.api import wall_pairs
     from particlebed.network.conductances import wall_conductances
     from particlebed.physics.contact import effective_modulus, jkr_contact_radius
@@ -213,12 +215,22 @@ def test_sphere_wall_conductance_against_closed_forms():
         lone = Packing(np.array([[0.0, 0.0, R * (1 + delta_R)]]), np.array([R]), (D, D, 2 * D))
         w = wall_pairs(lone, SILICA, 2, 0.0)
         assert not w.image.contact[0] and w.image.cutoff_radius_m[0] == pytest.approx(R)
+        # the face on the wall: the square of the lone sphere's box, |x|, |y| <= R
+        assert w.image.face_area_m2[0] == pytest.approx(4 * R**2, rel=1e-12)
+        s_w = R * (1 + delta_R)
         for g in (0.0, 1e-6):
-            c = delta_R * R + R + 2 * g
             deviation = []
             for alpha in (1e3, 1e4):
                 kg = ks / alpha
-                film = 2 * np.pi * kg * (c * np.log(c / (c - R)) - R)
+
+                def ring(r, kg=kg, g=g, s_w=s_w):
+                    # the circle's angle inside the square |x|, |y| <= R, times r
+                    theta = 2 * np.pi - (8 * np.arccos(R / r) if r > R else 0.0)
+                    rho = np.hypot(r, s_w)
+                    per_area = kg / (rho**2 * (rho - R) / (s_w * R) + 2 * g * rho**3 / (s_w * R**2))
+                    return theta * r * per_area
+
+                film = quad(ring, 0, R, limit=400)[0] + quad(ring, R, np.sqrt(2) * R, limit=200)[0]
                 h = wall_conductances(w.image, ks, kg, g, matrix_coefficient=0.0, gas_model="jump")
                 deviation.append(h[0] / film - 1.0)
             assert -0.012 < deviation[0] < deviation[1] < 0.0
@@ -380,11 +392,13 @@ def test_film_integral_is_its_closed_form_and_has_the_log_asymptotics():
         )
 
 
-def test_outer_film_is_the_exact_lens_gap():
-    """The parabolic film plus the outer correction is the film of the exact lens gap
-    h = delta + R_i - sqrt(R_i^2 - r^2) + R_j - sqrt(R_j^2 - r^2) (quad), unequal radii too:
-    k_g / (h + 2 g) per area with the jump model, k_g / (h (1 + 2 g / l)) with the Knudsen
-    model, l = d_1 + d_2 at the tube's point on the radical plane."""
+def test_outer_film_is_the_radial_tube_over_the_face():
+    """The parabolic film plus the outer part is the gas of the radial tubes (quad), unequal
+    radii too: per face area at distance r from the axis k_g / L with L = Lambda_i + Lambda_j,
+    Lambda_i = rho_i^2 (rho_i - R_i) / (s_i R_i) (the shell from R_i to rho_i over the solid
+    angle dA s_i / rho_i^3), times (1 + 2 g / l) with the Knudsen model (l = rho_i - R_i +
+    rho_j - R_j) or plus g (rho_i^3 / (s_i R_i^2) + rho_j^3 / (s_j R_j^2)) with the jump model;
+    a hand-made pair has the disk of r_c as its face. Near the axis the tube is the lens gap."""
     kg, g = 0.026, 1.5e-6
     for ri, rj, gap, a, rc in ((R, R, 0.0, 5e-7, 0.9 * R), (R, 0.6 * R, 0.02 * R, 0.0, 0.6 * R)):
         d = ri + rj + gap
@@ -394,22 +408,31 @@ def test_outer_film_is_the_exact_lens_gap():
             face_area_m2=np.array([d**2]),
             porosity=np.array([0.4]),
         )
-        req = 2 * ri * rj / (ri + rj)
         si = (d**2 + ri**2 - rj**2) / (2 * d)
+        sj = d - si
+        req = 2 * ri * rj / (ri + rj)
 
-        def lens(r, ri=ri, rj=rj, gap=gap):
-            return gap + ri - np.sqrt(ri**2 - r**2) + rj - np.sqrt(rj**2 - r**2)
+        def tube(r, model, ri=ri, rj=rj, si=si, sj=sj):
+            pi_, pj_ = np.hypot(r, si), np.hypot(r, sj)
+            lam = pi_**2 * (pi_ - ri) / (si * ri) + pj_**2 * (pj_ - rj) / (sj * rj)
+            if model == "jump":
+                return lam + g * (pi_**3 / (si * ri**2) + pj_**3 / (sj * rj**2))
+            return lam * (1 + 2 * g / (pi_ - ri + pj_ - rj))
 
-        def pore(r, ri=ri, rj=rj, si=si, d=d):
-            return np.sqrt(r**2 + si**2) - ri + np.sqrt(r**2 + (d - si) ** 2) - rj
-
-        jump = quad(lambda r: 2 * np.pi * r * kg / (lens(r) + 2 * g), a, rc, limit=200)[0]
-        knud = quad(
-            lambda r: 2 * np.pi * r * kg / (lens(r) * (1 + 2 * g / pore(r))), a, rc, limit=200
-        )[0]
         base = film_integral(kg, g, gap, req, a, rc)
-        assert base + outer_film(kg, g, geom, "jump")[0] == pytest.approx(jump, 1e-4)
-        assert base + outer_film(kg, g, geom, "knudsen")[0] == pytest.approx(knud, 1e-4)
+        for model in ("jump", "knudsen"):
+            exact = quad(lambda r, m=model: 2 * np.pi * r * kg / tube(r, m), a, rc, limit=200)[0]
+            assert base + outer_film(kg, g, geom, model)[0] == pytest.approx(exact, 1e-4)
+        # near the axis of a contact: the lens gap, l = h, no jump factor
+        if gap == 0.0:
+            from particlebed.network.conductances import radial_tube
+
+            r = np.array([[1e-3 * R]])
+            length, pore, jump = radial_tube(r, geom)
+            h = ri - np.sqrt(ri**2 - r**2) + rj - np.sqrt(rj**2 - r**2)
+            assert length[0, 0] == pytest.approx(h[0, 0], rel=1e-5)
+            assert pore[0, 0] == pytest.approx(h[0, 0], rel=1e-5)
+            assert jump[0, 0] == pytest.approx(1, 1e-5)
 
 
 def test_a_dem_overlap_does_not_change_a_contact():
@@ -483,37 +506,33 @@ def test_spreading_lowers_the_pair_below_the_plain_film():
 
 # ---------------------------------------------------------------- against the exact SC array
 
+
 #: Effective conductivity k / k_g of a simple-cubic array of spheres (k_s / k_g = 10, 100) at
 #: solid fraction f, by Rayleigh's multipole method as extended by McPhedran & McKenzie (1978)
 #: (``physics/lattice_multipole.py``, which shares no code with the network; docs/conduction.md).
-MULTIPOLE = {(0.3, 10): 1.88774, (0.4, 100): 3.13336, (0.45, 10): 2.68969, (0.5, 100): 5.34927}
+def test_cubic_arrays_against_the_multipole_solution():
+    """Non-touching SC, BCC and FCC arrays, continuum gas: the network of the infinite array
+    (k_zz = sum over the middle sphere's pairs of H d_z^2 / 2V) against the exact multipole
+    solution (physics/lattice_multipole.py). C and q of the matrix term were fitted to these
+    24 cases (benchmarks/network_lattices.py, docs/network.md); this guards the fit: within
+    3 % at k_s / k_g = 100 and 8 % at 10, and a lower bound (4-38 % low) without the matrix."""
+    import importlib.util
+    from pathlib import Path
 
+    from particlebed.physics.lattice_multipole import cubic_multipole
 
-def _interior_pair_k(f, ratio):
-    from particlebed.structure.lattice import lattice_gap_for_fraction
-
-    d = 1.0 + lattice_gap_for_fraction("sc", f)
-    pk = lattice_packing("sc", 1.0, (4, 4, 4), contact_distance_m=d)
-    geom = pair_geometry(pk, SILICA)
-    mid = pk.positions_m[geom.i] + 0.5 * geom.offset_m
-    p = int(
-        np.argmin(
-            np.linalg.norm(mid - pk.positions_m.mean(axis=0), axis=1)
-            + 1e3 * (geom.face_area_m2 == 0)
-        )
-    )
-    assert geom.face_area_m2[p] == pytest.approx(d**2, rel=1e-6)  # the square face, exactly
-    # the infinite SC network conducts H / d (only the six face neighbours carry heat)
-    return pair_conductances(geom, float(ratio), 1.0, 0.0).total_W_K[p] / d
-
-
-@pytest.mark.parametrize(("f", "ratio"), list(MULTIPOLE))
-def test_sc_array_against_the_multipole_solution(f, ratio):
-    """Non-touching SC arrays, continuum gas: the network (its matrix coefficient C fitted at
-    f = 0.5, ratio 100) is within 2 % of the exact solution at ratio 100 and 7 % at ratio 10
-    (docs/network.md: +1.3..+1.8 % and +5.0..+6.4 %)."""
-    k = _interior_pair_k(f, ratio)
-    assert k == pytest.approx(MULTIPOLE[(f, ratio)], rel=0.02 if ratio == 100 else 0.07)
+    path = Path(__file__).parents[1] / "benchmarks" / "network_lattices.py"
+    spec = importlib.util.spec_from_file_location("network_lattices", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    for lattice, f in (("sc", 0.45), ("bcc", 0.55), ("fcc", 0.65)):
+        pk = bench.lattice_block(lattice, f, 330e-6, cells=3)
+        for ratio, tol in ((100.0, 0.03), (10.0, 0.08)):
+            exact = cubic_multipole(lattice, f, ratio, 1.0).ratio_to_matrix
+            k, _ = bench.network_k(pk, ratio, 1.0, None)
+            bare, _ = bench.network_k(pk, ratio, 1.0, 0.0)
+            assert k == pytest.approx(exact, rel=tol)
+            assert 0.6 * exact < bare < 0.97 * exact
 
 
 # ---------------------------------------------------------------- inputs and the command

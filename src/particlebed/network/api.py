@@ -584,7 +584,7 @@ def pair_geometry(
     # each sphere near a side of the box paired with its mirror image across it: their face
     # is the sphere cell's face on that side (the box bounds the real faces as well)
     reach = float(r.max())
-    lo, hi = x.min(axis=0) - reach, x.max(axis=0) + reach
+    lo, hi = _centre_box(x, r)
     images, origin = [], []
     for axis in range(3):
         for plane in (lo[axis], hi[axis]):
@@ -600,25 +600,25 @@ def pair_geometry(
     ja = np.concatenate([j, x.shape[0] + np.arange(origin_a.size, dtype=i.dtype)])
     dist_a = np.linalg.norm(xa[ja] - xa[ia], axis=1)
     r_min_a = np.minimum(ra[ia], ra[ja])
+    contact_a = np.concatenate([gap < contact_tolerance_D * d, np.zeros(origin_a.size, bool)])
+    e_star = effective_modulus(material.youngs_modulus_Pa, material.poisson_ratio)
+    r_star = ra[ia] * ra[ja] / (ra[ia] + ra[ja])
+    neck_a = np.where(
+        contact_a,
+        np.asarray(jkr_contact_radius(r_star, e_star, material.work_of_adhesion_J_m2), float),
+        0.0,
+    )
     area_a, rc_a = _face_area_cutoff(xa, ra, ia, ja, dist_a, r_min_a, cutoff, (lo, hi))
     # each sphere's cell: the pyramids over its faces, those on the box included
     side_volume = np.bincount(
         origin_a, area_a[n_real:] * 0.5 * dist_a[n_real:] / 3.0, minlength=x.shape[0]
     )
-    dist, r_min, area, rc = (v[:n_real] for v in (dist_a, r_min_a, area_a, rc_a))
-    contact = gap < contact_tolerance_D * d
-    keep = (area > 0) | contact
-    i, j, gap, dist, r_min, area, rc, contact = (
-        v[keep] for v in (i, j, gap, dist, r_min, area, rc, contact)
+    keep = np.flatnonzero((area_a[:n_real] > 0) | contact_a[:n_real])
+    faces = _film_cover(xa, ra, ia, ja, dist_a, r_min_a, cutoff, neck_a, keep, (lo, hi))
+    i, j, gap, area, rc, contact, a = (
+        v[keep] for v in (i, j, gap, area_a, rc_a, contact_a, neck_a)
     )
     ri, rj = r[i], r[j]
-    e_star = effective_modulus(material.youngs_modulus_Pa, material.poisson_ratio)
-    r_star = ri * rj / (ri + rj)
-    a = np.where(
-        contact,
-        np.asarray(jkr_contact_radius(r_star, e_star, material.work_of_adhesion_J_m2), float),
-        0.0,
-    )
     geom = PairGeometry(
         i=i,
         j=j,
@@ -631,23 +631,23 @@ def pair_geometry(
         offset_m=x[j] - x[i],
         face_area_m2=area,
         porosity=np.zeros(i.size),
+        face_outer_radius_m=faces.outer_radius_m,
+        face_cover_inner=faces.cover_inner,
+        face_cover_outer=faces.cover_outer,
     )
     eps = _porosity(packing, cell_volumes(packing, geom) + side_volume)
     return replace(geom, porosity=0.5 * (eps[i] + eps[j]), sphere_porosity=eps)
 
 
-def _face_area_cutoff(x, r, i, j, dist, r_min, cutoff, box=None) -> tuple[np.ndarray, np.ndarray]:
+def _face_area_cutoff(x, r, i, j, dist, r_min, cutoff, box=None) -> tuple:
     """Face area A_ij and film cut-off r_c of the pairs (i, j), m^2 and m: the exact radical
-    Voronoi face (:func:`solver.face_polygons`), bounded by ``box`` (lo, hi; default the box
-    of the centres widened by the largest radius: the walls of a poured bed, the top of its
-    highest sphere, the outer faces of a lattice block) and within d of the axis (the polygon
-    the faces are clipped from: no face of the paper's beds reaches it,
-    tests/test_network.py). r_c: the radius of equal area of the face's part within the
-    smaller radius, or ``cutoff`` times that radius; 0 where the face does not contain the
-    axis point (an off-axis neighbour: gas matrix, no film)."""
-    if box is None:
-        reach = float(r.max())
-        box = (x.min(axis=0) - reach, x.max(axis=0) + reach)
+    Voronoi face (:func:`solver.face_polygons`), bounded by ``box`` (lo, hi; default
+    :func:`_centre_box`) and within d of the axis (the polygon the faces are clipped from: no
+    face of the paper's beds reaches it, tests/test_network.py). r_c: the radius of equal area
+    of the face's part within the smaller radius, or ``cutoff`` times that radius; 0 where the
+    face does not contain the axis point (an off-axis neighbour: no near-contact film, its
+    gas in the radial tubes of ``conductances.outer_film`` and the matrix)."""
+    box = _centre_box(x, r) if box is None else box
     faces = face_polygons(
         x, r, i, j, cap_m=dist, clip_radius_m=r_min, box_lo_m=box[0], box_hi_m=box[1]
     )
@@ -657,6 +657,35 @@ def _face_area_cutoff(x, r, i, j, dist, r_min, cutoff, box=None) -> tuple[np.nda
     else:
         rc = np.where(faces.surrounds_axis & (area > 0), float(cutoff) * r_min, 0.0)
     return area, rc
+
+
+def _film_cover(x, r, i, j, dist, r_min, cutoff, neck, rows, box=None):
+    """The faces of the pairs ``rows`` (indices into i, j) again, with their coverage of the
+    film's node circles (:class:`~particlebed.network.solver.FacePolygons`, one row per pair
+    of ``rows``; the necks ``neck`` (m, per pair of i, j) start the inner nodes)."""
+    from particlebed.network.conductances import film_nodes
+
+    box = _centre_box(x, r) if box is None else box
+    t_in, _, t_out, _ = film_nodes()
+    return face_polygons(
+        x,
+        r,
+        i,
+        j,
+        cap_m=dist,
+        clip_radius_m=r_min,
+        box_lo_m=box[0],
+        box_hi_m=box[1],
+        faces_of=rows,
+        nodes=(neck, 0.0 if cutoff == "face" else float(cutoff), t_in, t_out),
+    )
+
+
+def _centre_box(x: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The box of the centres widened by the largest radius (the walls of a poured bed, the
+    top of its highest sphere, the outer faces of a lattice block), m."""
+    reach = float(r.max())
+    return x.min(axis=0) - reach, x.max(axis=0) + reach
 
 
 def sphere_porosity(packing: Packing, geom: PairGeometry) -> np.ndarray:
@@ -721,18 +750,23 @@ def wall_pairs(
     ai, aj, gap = find_pairs(xa, ra, max_gap_D * d)
     own = (aj == ai + m) & (ai < m)
     dist = np.linalg.norm(xa[aj] - xa[ai], axis=1)
-    area_all, rc_all = _face_area_cutoff(xa, ra, ai, aj, dist, np.minimum(ra[ai], ra[aj]), cutoff)
+    delta_all = 0.5 * gap
+    contact_all = own & (delta_all < contact_tolerance_D * d)
+    e_star = effective_modulus(material.youngs_modulus_Pa, material.poisson_ratio)
+    neck_all = np.where(
+        contact_all,
+        np.asarray(jkr_contact_radius(ra[ai], e_star, material.work_of_adhesion_J_m2), float),
+        0.0,
+    )
+    r_min = np.minimum(ra[ai], ra[aj])
+    area_all, rc_all = _face_area_cutoff(xa, ra, ai, aj, dist, r_min, cutoff)
+    faces = _film_cover(xa, ra, ai, aj, dist, r_min, cutoff, neck_all, np.flatnonzero(own))
     k = ai[own]
     sphere = near[k]
     rs = r[sphere]
-    delta = 0.5 * gap[own]
-    contact = delta < contact_tolerance_D * d
-    e_star = effective_modulus(material.youngs_modulus_Pa, material.poisson_ratio)
-    a = np.where(
-        contact,
-        np.asarray(jkr_contact_radius(rs, e_star, material.work_of_adhesion_J_m2), float),
-        0.0,
-    )
+    delta = delta_all[own]
+    contact = contact_all[own]
+    a = neck_all[own]
     offset = np.zeros((sphere.size, 3))
     offset[:, axis] = -2.0 * side * dist_wall[sphere]
     if sphere_porosity_ is None:
@@ -749,6 +783,9 @@ def wall_pairs(
         offset_m=offset,
         face_area_m2=area_all[own],
         porosity=sphere_porosity_[sphere],
+        face_outer_radius_m=faces.outer_radius_m,
+        face_cover_inner=faces.cover_inner,
+        face_cover_outer=faces.cover_outer,
     )
     return WallPairs(sphere=sphere, axis=axis, wall_m=float(wall_m), image=image)
 

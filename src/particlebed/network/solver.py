@@ -58,11 +58,18 @@ class FacePolygons:
     ``area_m2``, the face's area; ``disk_area_m2``, the area of its part within
     ``clip_radius_m`` of the pair axis (the film's reach); ``surrounds_axis``: the face
     contains the axis point (False for off-axis neighbours, whose face lies beside the axis;
-    an empty face has area 0)."""
+    an empty face has area 0). With film nodes (:func:`face_polygons`'s ``nodes``):
+    ``outer_radius_m``, the face's farthest vertex from the axis, and the fraction of the
+    circle of radius r about the axis that lies in the face, Theta(r) / 2 pi, at the film's
+    nodes on [a, r_c] (``cover_inner``) and on [r_c, outer radius] (``cover_outer``), float32,
+    pairs x nodes each, one row per pair of ``faces_of`` (in its order)."""
 
     area_m2: np.ndarray
     disk_area_m2: np.ndarray
     surrounds_axis: np.ndarray
+    outer_radius_m: np.ndarray | None = None
+    cover_inner: np.ndarray | None = None
+    cover_outer: np.ndarray | None = None
 
 
 def face_polygons(
@@ -76,6 +83,7 @@ def face_polygons(
     box_lo_m: np.ndarray,
     box_hi_m: np.ndarray,
     faces_of: np.ndarray | None = None,
+    nodes: tuple | None = None,
 ) -> FacePolygons:
     """The exact radical Voronoi faces of the pairs (i, j), as polygons in their planes.
 
@@ -95,7 +103,13 @@ def face_polygons(
     The neighbours k are those of the pair list itself (every sphere's pairs, in a CSR
     adjacency); ``faces_of`` (pair indices, default all) selects the pairs whose faces are
     computed (the others only bound them; their entries stay 0). The loop over pairs and
-    their neighbours is compiled (:func:`_face_kernel`, numba, one thread)."""
+    their neighbours is compiled (:func:`_face_kernel`, numba, one thread).
+
+    ``nodes`` = (neck radius a per pair, m; cut-off: 0 for the face's equal-area radius r_c of
+    its part within ``clip_radius_m``, else that fraction of ``clip_radius_m``; fractions t of
+    the inner nodes, r = a + (r_c - a) t; fractions of the outer nodes, r = r_c + (r_out -
+    r_c) t) asks for the face's coverage at the film's nodes as well (:class:`FacePolygons`):
+    the arcs of the circle that the polygon's edges cut off, merged."""
     x = np.ascontiguousarray(positions_m, dtype=float)
     r = np.ascontiguousarray(radii_m, dtype=float)
     i = np.ascontiguousarray(i, dtype=np.int64)
@@ -109,22 +123,32 @@ def face_polygons(
     cap = np.ascontiguousarray(np.broadcast_to(cap_m, (n_pairs,)), dtype=float)
     clip = np.ascontiguousarray(np.broadcast_to(clip_radius_m, (n_pairs,)), dtype=float)
     box = np.ascontiguousarray(np.stack([box_lo_m, box_hi_m]), dtype=float)
-    # directed edges (i -> j, then j -> i) grouped by their source: CSR adjacency
+    # directed edges (i -> j, then j -> i) grouped by their source: CSR adjacency (the
+    # neighbours' directions and planes are computed in the kernel: no per-edge arrays)
     src = np.concatenate([i, j])
-    dst = np.concatenate([j, i])
-    order = np.argsort(src, kind="stable")
-    nbr = dst[order]
+    nbr = np.concatenate([j, i])[np.argsort(src, kind="stable")].astype(np.int32)
     start = np.zeros(x.shape[0] + 1, np.int64)
     np.cumsum(np.bincount(src, minlength=x.shape[0]), out=start[1:])
-    # each edge's unit vector and radical-plane distance, in CSR order
-    vec = x[nbr] - x[src[order]]
-    d = np.sqrt(np.einsum("ij,ij->i", vec, vec))
-    unit = vec / d[:, None]
-    plane = (d**2 + r[src[order]] ** 2 - r[nbr] ** 2) / (2.0 * d)
-    del vec, d, src, dst, order
+    del src
     which = np.arange(n_pairs) if faces_of is None else np.asarray(faces_of, np.int64)
-    _face_kernel(x, r, i, j, which, cap, clip, box, start, nbr, unit, plane, area, disk, around)
-    return FacePolygons(area, disk, around)
+    if nodes is None:
+        neck, cut, t_in, t_out = np.zeros(n_pairs), 0.0, np.zeros(0), np.zeros(0)
+    else:
+        neck, cut, t_in, t_out = nodes
+        neck = np.ascontiguousarray(np.broadcast_to(neck, (n_pairs,)), dtype=float)
+        t_in = np.ascontiguousarray(t_in, dtype=float)
+        t_out = np.ascontiguousarray(t_out, dtype=float)
+    # the film's coverage: one row per pair of ``which``
+    r_out = np.zeros(which.size)
+    c_in = np.zeros((which.size, t_in.size), np.float32)
+    c_out = np.zeros((which.size, t_out.size), np.float32)
+    _face_kernel(
+        x, r, i, j, which, cap, clip, box, start, nbr, area, disk, around,
+        neck, float(cut), t_in, t_out, r_out, c_in, c_out,
+    )  # fmt: skip
+    if nodes is None:
+        return FacePolygons(area, disk, around)
+    return FacePolygons(area, disk, around, r_out, c_in, c_out)
 
 
 #: Sides of the polygon a face is clipped from (:func:`face_polygons`); at most this many
@@ -195,7 +219,61 @@ def _triangle_in_disk(ax, ay, bx, by, rad):
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def _face_kernel(x, r, pi, pj, which, cap, clip, box, start, nbr, unit, plane, area, disk, around):  # noqa: PLR0913
+def _edge_sectors(px, py, n, h, c, s0, span, sign):
+    """Per edge of the polygon (px, py)[:n]: the distance h of its line from 0 and the angle c
+    of the line's foot, and the angular sector that the triangle (0, P, Q) spans (start s0,
+    width span, sign +1 counter-clockwise): the polygon is the signed sum of these triangles.
+    Returns the smallest h over the edges (the inradius about 0 when 0 is inside)."""
+    low = np.inf
+    for k in range(n):
+        q = (k + 1) % n
+        ax_, ay_, bx_, by_ = px[k], py[k], px[q], py[q]
+        ex, ey = bx_ - ax_, by_ - ay_
+        length = np.sqrt(ex * ex + ey * ey)
+        delta = np.arctan2(ax_ * by_ - ay_ * bx_, ax_ * bx_ + ay_ * by_)
+        if length == 0.0 or delta == 0.0:
+            span[k] = 0.0
+            continue
+        nx, ny = ey / length, -ex / length
+        hk = nx * ax_ + ny * ay_
+        if hk < 0.0:
+            nx, ny, hk = -nx, -ny, -hk
+        h[k] = hk
+        c[k] = np.arctan2(ny, nx)
+        start = np.arctan2(ay_, ax_)
+        sign[k] = 1.0 if delta > 0.0 else -1.0
+        span[k] = abs(delta)
+        s0[k] = start if delta > 0.0 else start + delta
+        low = min(low, hk)
+    return low
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def _circle_cover(n, rad, h, c, s0, span, sign):
+    """Fraction of the circle of radius ``rad`` about 0 inside the polygon of
+    :func:`_edge_sectors`: in each triangle's sector the circle is inside where
+    cos(phi - c) <= h / rad, i.e. outside the arc |phi - c| < arccos(h / rad); signed sum."""
+    two_pi = 2.0 * np.pi
+    total = 0.0
+    for k in range(n):
+        if span[k] == 0.0:
+            continue
+        inside = span[k]
+        if h[k] < rad:
+            w = np.arccos(h[k] / rad)
+            cc = c[k] + two_pi * np.floor((s0[k] + 0.5 * span[k] - c[k]) / two_pi + 0.5)
+            cut = min(s0[k] + span[k], cc + w) - max(s0[k], cc - w)
+            if cut > 0.0:
+                inside -= cut
+        total += sign[k] * inside
+    return min(max(total / two_pi, 0.0), 1.0)
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def _face_kernel(  # noqa: PLR0913
+    x, r, pi, pj, which, cap, clip, box, start, nbr, area, disk, around,
+    neck, cut, t_in, t_out, r_out, c_in, c_out,
+):  # fmt: skip
     """Fill ``area``, ``disk`` and ``around`` for :func:`face_polygons`: per pair its in-plane
     frame, the starting polygon, then the half-planes of both spheres' other neighbours (i's
     first, then j's) and of the box."""
@@ -203,11 +281,17 @@ def _face_kernel(x, r, pi, pj, which, cap, clip, box, start, nbr, unit, plane, a
     py = np.empty(_MAX_VERTICES)
     qx = np.empty(_MAX_VERTICES)
     qy = np.empty(_MAX_VERTICES)
+    eh = np.empty(_MAX_VERTICES)
+    ec = np.empty(_MAX_VERTICES)
+    es0 = np.empty(_MAX_VERTICES)
+    espan = np.empty(_MAX_VERTICES)
+    esign = np.empty(_MAX_VERTICES)
     ue = np.empty(3)
     pv = np.empty(3)
     qv = np.empty(3)
     n0 = _START_SIDES
-    for p in which:
+    for row in range(which.size):
+        p = which[row]
         a, b = pi[p], pj[p]
         dx = x[b, 0] - x[a, 0]
         dy = x[b, 1] - x[a, 1]
@@ -235,6 +319,7 @@ def _face_kernel(x, r, pi, pj, which, cap, clip, box, start, nbr, unit, plane, a
             px[m] = reach * np.cos(phi)
             py[m] = reach * np.sin(phi)
         n = n0
+        far = reach
         inside = True
         for side in range(2):
             if side == 0:
@@ -243,19 +328,32 @@ def _face_kernel(x, r, pi, pj, which, cap, clip, box, start, nbr, unit, plane, a
                 src, other, s_e, sign = b, a, dist - s_ab, -1.0
             ue[0], ue[1], ue[2] = sign * ax, sign * ay, sign * az
             for f in range(start[src], start[src + 1]):
-                if nbr[f] == other or n == 0:
+                k = nbr[f]
+                if k == other or n == 0:
                     continue
-                cos = ue[0] * unit[f, 0] + ue[1] * unit[f, 1] + ue[2] * unit[f, 2]
-                ca = unit[f, 0] * pv[0] + unit[f, 1] * pv[1] + unit[f, 2] * pv[2]
-                cb = unit[f, 0] * qv[0] + unit[f, 1] * qv[1] + unit[f, 2] * qv[2]
-                cc = plane[f] - cos * s_e
+                vx = x[k, 0] - x[src, 0]
+                vy = x[k, 1] - x[src, 1]
+                vz = x[k, 2] - x[src, 2]
+                dk = np.sqrt(vx * vx + vy * vy + vz * vz)
+                if dk == 0.0:  # a sphere on top of another: no plane between them
+                    continue
+                vx, vy, vz = vx / dk, vy / dk, vz / dk
+                plane_f = (dk * dk + r[src] ** 2 - r[k] ** 2) / (2.0 * dk)
+                cos = ue[0] * vx + ue[1] * vy + ue[2] * vz
+                ca = vx * pv[0] + vy * pv[1] + vz * pv[2]
+                cb = vx * qv[0] + vy * qv[1] + vz * qv[2]
+                cc = plane_f - cos * s_e
                 if cc <= 1e-9 * abs(s_e):
                     inside = False  # the axis point is not in this sphere's part
-                if cc >= np.sqrt(ca * ca + cb * cb) * reach:
-                    continue  # the line lies beyond the starting polygon
+                if cc >= np.sqrt(ca * ca + cb * cb) * far:
+                    continue  # the line lies beyond the polygon's farthest vertex
                 n = _clip_half_plane(px, py, n, ca, cb, cc, qx, qy)
                 px, qx = qx, px
                 py, qy = qy, py
+                far = 0.0
+                for m in range(n):
+                    far = max(far, px[m] * px[m] + py[m] * py[m])
+                far = np.sqrt(far)
         # the box: x0 + alpha p + beta q within lo .. hi along each axis
         for c in range(3):
             x0 = x[a, c] + s_ab * (dx, dy, dz)[c] / dist
@@ -263,7 +361,7 @@ def _face_kernel(x, r, pi, pj, which, cap, clip, box, start, nbr, unit, plane, a
                 sgn = 1.0 if hi else -1.0
                 cc = sgn * (box[hi, c] - x0)
                 ca, cb = sgn * pv[c], sgn * qv[c]
-                if n == 0 or cc >= np.sqrt(ca * ca + cb * cb) * reach:
+                if n == 0 or cc >= np.sqrt(ca * ca + cb * cb) * far:
                     continue
                 if cc <= 0.0:
                     inside = False
@@ -279,6 +377,30 @@ def _face_kernel(x, r, pi, pj, which, cap, clip, box, start, nbr, unit, plane, a
         area[p] = max(tot, 0.0)
         disk[p] = min(max(dsk, 0.0), area[p])
         around[p] = inside and n > 0
+        if t_in.size + t_out.size == 0 or area[p] <= 0.0:
+            continue
+        far = 0.0
+        for m in range(n):
+            far = max(far, np.sqrt(px[m] * px[m] + py[m] * py[m]))
+        r_out[row] = far
+        if not around[p]:
+            rc = 0.0
+        elif cut > 0.0:
+            rc = cut * clip[p]
+        else:
+            rc = np.sqrt(disk[p] / np.pi)
+        inradius = _edge_sectors(px, py, n, eh, ec, es0, espan, esign)
+        if not around[p]:
+            inradius = 0.0
+        a0 = min(neck[p], rc)
+        for m in range(t_in.size):
+            rad = a0 + (rc - a0) * t_in[m]
+            inner = rad <= inradius
+            c_in[row, m] = 1.0 if inner else _circle_cover(n, rad, eh, ec, es0, espan, esign)
+        for m in range(t_out.size):
+            rad = rc + max(far - rc, 0.0) * t_out[m]
+            inner = rad <= inradius
+            c_out[row, m] = 1.0 if inner else _circle_cover(n, rad, eh, ec, es0, espan, esign)
 
 
 def laplacian(n_nodes: int, i: np.ndarray, j: np.ndarray, h: np.ndarray) -> sparse.csr_matrix:
