@@ -62,7 +62,9 @@ NUMERICS = {
     # 3: the gas matrix's Knudsen factor with the slit pore size 2 V / S (was 4 V / S)
     # 4: exact radical Voronoi faces (polygons, neighbours within 1 D; was 16 sampled
     # directions within 0.5 D), off-axis faces in the matrix, cells closed by the box
-    "network": 4,
+    # 5: the gas over each face in radial tubes, the matrix C k_g f (A/d)(A/d^2)^q in series
+    # with the bodies (C, q fitted to the SC/BCC/FCC multipole solutions)
+    "network": 5,
 }
 
 #: Libraries whose versions summaries record.
