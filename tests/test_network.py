@@ -362,6 +362,31 @@ def test_faces_are_the_power_diagram_of_qhull():
         own = power[:, i[k]] <= rest  # on the plane, power to i and to j are equal
         mc = own.mean() * np.pi * rmin[k] ** 2
         assert f.disk_area_m2[k] == pytest.approx(mc, abs=0.02 * np.pi * rmin[k] ** 2)
+    # the face's angle on the film's circles (the radial tubes' weights), against points on
+    # each circle that the power diagram gives to the pair
+    from particlebed.network.conductances import film_nodes
+
+    t_in, _, t_out, _ = film_nodes()
+    rows = np.concatenate([sel[f.surrounds_axis[sel]][:4], sel[~f.surrounds_axis[sel]][:2]])
+    g = face_polygons(x, r, i, j, cap_m=dist, clip_radius_m=rmin, box_lo_m=x.min(0) - 0.6,
+                      box_hi_m=x.max(0) + 0.6, faces_of=rows,
+                      nodes=(np.zeros(i.size), 0.0, t_in, t_out))  # fmt: skip
+    phi = np.linspace(0, 2 * np.pi, 2000, endpoint=False)
+    ring = np.cos(phi)[:, None], np.sin(phi)[:, None]
+    for row, k in enumerate(rows):
+        u = (x[j[k]] - x[i[k]]) / dist[k]
+        e1 = np.cross(u, [1.0, 0, 0] if abs(u[0]) < 0.9 else [0, 1.0, 0])
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(u, e1)
+        s_ij = (dist[k] ** 2 + r[i[k]] ** 2 - r[j[k]] ** 2) / (2 * dist[k])
+        rc = np.sqrt(f.disk_area_m2[k] / np.pi) if f.surrounds_axis[k] else 0.0
+        radii = [rc * t_in, rc + (g.outer_radius_m[row] - rc) * t_out]
+        for cover, rads in zip((g.cover_inner[row], g.cover_outer[row]), radii, strict=True):
+            for c, rad in list(zip(cover, rads, strict=True))[::3]:
+                y = x[i[k]] + s_ij * u + rad * (ring[0] * e1 + ring[1] * e2)
+                power = ((y[:, None, :] - x[None]) ** 2).sum(-1) - r**2
+                rest = np.delete(power, [i[k], j[k]], axis=1).min(axis=1)
+                assert c == pytest.approx(np.mean(power[:, i[k]] <= rest), abs=2e-3)
 
 
 def test_sc_block_cells_are_closed_by_the_box():
