@@ -3,6 +3,7 @@
     particlebed conductivity PACKING --cubes 3 -T 27C,220C,500C,700C \
         -P 20torr,100torr,760torr --json --out cubes330 > cubes330.json
     python benchmarks/network_vs_fem_cubes.py PACKING --fem cubes330.json
+    python benchmarks/network_vs_fem_cubes.py PACKING --fem cubes_gases.json --gas He
 
 The FEM: ``--cubes N`` non-overlapping 4 D cubes of the bed (default resolution, subgrid
 contacts), their mean and sample standard deviation per condition (the cube-to-cube spread of
@@ -49,10 +50,12 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("packing")
     ap.add_argument("--fem", required=True, help="JSON of conductivity --cubes N --json")
-    ap.add_argument("--gas", default="N2")
+    ap.add_argument("--gas", default="N2", help="gas (the key of a fem_cubes_gases.py JSON)")
     ap.add_argument("--solid", default="silica")
     args = ap.parse_args()
     fem = json.load(open(args.fem))
+    if "statistics" not in fem:  # benchmarks/fem_cubes_gases.py: one entry per gas
+        fem = fem[args.gas]
     pk = read_packing(args.packing)
     mat = load_material(args.solid)
     geom = pair_geometry(pk, mat)
