@@ -169,3 +169,65 @@ def test_the_tripwire_catches_work(command, inputs, monkeypatch, tmp_path, tripw
     monkeypatch.chdir(tmp_path)  # the default output folders
     with pytest.raises(WorkStarted):
         main(_base(command, inputs))
+
+
+# ---------------------------------------------------------------- the valid-value half
+
+#: A valid value other than the default for every value option of ``network`` on a lattice
+#: (the packing-only ones, --frame and --walls, are refused with a lattice:
+#: tests/test_option_matrix.py).
+NETWORK_VALUES = {
+    "structure": "bcc",
+    "diameter": "67um",
+    "cells": "4",
+    "temperature": "500C",
+    "pressure": "100torr",
+    "gas": "Ar",
+    "solid": "alumina",
+    "accommodation": "0.5",
+    "work_of_adhesion": "0.1",
+    "emissivity": "0.5",
+    "gas_model": "jump",
+    "direction": "x",
+    "cutoff": "0.8",
+    "max_gap": "0.8",
+    "plate": "1.0",
+    "boundary": "walls",
+    "bulk": "1.0",
+    "solver": "direct",
+    "max_memory": "10",
+}
+
+
+def _network_json(argv, capsys) -> dict:
+    import json
+
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    out.pop("timings_s")
+    for case in out["cases"]:
+        case.pop("solve_time_s")
+    return out
+
+
+def test_every_network_option_changes_or_shows_in_the_output(capsys):
+    """Each value option of ``network`` given a valid non-default value exits 0 and its
+    output differs from the default run's (the value changed the result or is shown in it);
+    the table above holds every value option of the command but those only for packings."""
+    parser = build_parser()._subparsers._group_actions[0].choices["network"]
+    options = {
+        a.dest
+        for a in parser._actions
+        if a.option_strings and a.nargs != 0 and a.dest not in FREE_TEXT | {"help"}
+    }
+    assert options - {"frame", "walls"} == set(NETWORK_VALUES)
+    base = ["network", "--structure", "sc", "--diameter", "330um", "--cells", "3", "--json"]
+    reference = _network_json(base, capsys)
+    for dest, value in NETWORK_VALUES.items():
+        flag = "--" + dest.replace("_", "-")
+        argv = list(base)
+        if flag in argv:
+            argv[argv.index(flag) + 1] = value
+        else:
+            argv += [flag, value]
+        assert _network_json(argv, capsys) != reference, flag

@@ -128,7 +128,8 @@ class NetworkResult:
     the AMG hierarchies), ``setup_s`` (their sum), ``conditions_s``
     (wall seconds per (T0, P), all directions), ``cases_s`` and ``total_s``; process CPU
     seconds (all threads) of the set-up and per condition: ``setup_cpu_s``,
-    ``conditions_cpu_s``."""
+    ``conditions_cpu_s``. ``max_memory_bytes``: the memory limit given (None: 80 % of the
+    available memory)."""
 
     n_spheres: int
     n_pairs: int
@@ -148,6 +149,7 @@ class NetworkResult:
     cases: list[NetworkCase]
     timings_s: dict = field(default_factory=dict)
     fields: NetworkFields | None = field(default=None, repr=False, compare=False)
+    max_memory_bytes: int | None = None
 
     @property
     def flux_imbalance(self) -> float:
@@ -554,6 +556,7 @@ def network_conductivity(
         gas_model=gas_model,
         boundary=boundary,
         memory_estimate_bytes=memory,
+        max_memory_bytes=None if max_memory_bytes is None else int(max_memory_bytes),
         cases=cases,
         timings_s=timings,
         fields=fields,
