@@ -199,35 +199,82 @@ NETWORK_VALUES = {
 }
 
 
-def _network_json(argv, capsys) -> dict:
+#: The same for other fast commands: (base arguments, {dest: valid non-default value},
+#: options left out with the reason).
+VALID_VALUES = {
+    "network": (None, NETWORK_VALUES, {"frame", "walls"}),  # packing-only options
+    "analyze": (
+        None,
+        {"wall_margin": "1.5", "top_margin": "1.5", "bin": "0.2"},
+        {"frame", "walls"},  # a LIGGGHTS dump's options (tests/test_option_matrix.py)
+    ),
+    "props": (
+        None,
+        {
+            "gas": "Ar",
+            "solid": "alumina",
+            "temperature": "500C",
+            "pressure": "100torr",
+            "molecular_diameter": "3.6e-10",
+        },
+        {"config"},  # a file (tests/test_config.py)
+    ),
+    "model": (
+        ["model", "zbs", "-T", "27C"],  # alumina's data start at 300 K, above the default 25 C
+        {
+            "diameter": "67um",
+            "porosity": "0.5",
+            "emissivity": "0.5",
+            "ks": "2.0",
+            "gas": "Ar",
+            "solid": "alumina",
+            "temperature": "500C",
+            "pressure": "100torr",
+        },
+        {"config", "molecular_diameter"},  # a file; refused: no bed model uses it (below)
+    ),
+}
+
+
+def _json_output(argv, capsys) -> dict:
     import json
 
-    assert main(argv) == 0
+    assert main(argv) == 0, argv
     out = json.loads(capsys.readouterr().out)
-    out.pop("timings_s")
-    for case in out["cases"]:
-        case.pop("solve_time_s")
+    out.pop("timings_s", None)
+    for case in out.get("cases", []) if isinstance(out, dict) else []:
+        case.pop("solve_time_s", None)
     return out
 
 
-def test_every_network_option_changes_or_shows_in_the_output(capsys):
-    """Each value option of ``network`` given a valid non-default value exits 0 and its
+@pytest.mark.parametrize("command", sorted(VALID_VALUES))
+def test_every_option_changes_or_shows_in_the_output(command, inputs, capsys):
+    """Each value option of the command given a valid non-default value exits 0 and its JSON
     output differs from the default run's (the value changed the result or is shown in it);
-    the table above holds every value option of the command but those only for packings."""
-    parser = build_parser()._subparsers._group_actions[0].choices["network"]
+    the table holds every value option of the command but those left out with their reason."""
+    base, values, left_out = VALID_VALUES[command]
+    base = list(base or _base(command, inputs)) + ["--json"]
+    parser = build_parser()._subparsers._group_actions[0].choices[command]
     options = {
         a.dest
         for a in parser._actions
         if a.option_strings and a.nargs != 0 and a.dest not in FREE_TEXT | {"help"}
     }
-    assert options - {"frame", "walls"} == set(NETWORK_VALUES)
-    base = ["network", "--structure", "sc", "--diameter", "330um", "--cells", "3", "--json"]
-    reference = _network_json(base, capsys)
-    for dest, value in NETWORK_VALUES.items():
-        flag = "--" + dest.replace("_", "-")
+    assert options - left_out == set(values)
+    reference = _json_output(base, capsys)
+    for dest, value in values.items():
+        flag = next(max(a.option_strings, key=len) for a in parser._actions if a.dest == dest)
         argv = list(base)
         if flag in argv:
             argv[argv.index(flag) + 1] = value
         else:
             argv += [flag, value]
-        assert _network_json(argv, capsys) != reference, flag
+        assert _json_output(argv, capsys) != reference, flag
+
+
+def test_model_refuses_the_molecular_diameter(capsys):
+    """No bed model uses the molecular diameter (ZBS's modified mean free path comes from k_g
+    and c_p): ``model --molecular-diameter`` is refused in one line, not ignored."""
+    assert main(["model", "zbs", "--molecular-diameter", "3.6e-10"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "molecular_diameter" in err[0]

@@ -39,6 +39,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from particlebed.errors import ParameterError
+
+    if args.molecular_diameter is not None:  # no bed model uses it: refused, not ignored
+        raise ParameterError(
+            "molecular_diameter",
+            args.molecular_diameter,
+            "none for the bed models (the ZBS model's modified mean free path is the VDI Heat "
+            "Atlas's, from k_g and c_p; `particlebed props` shows the kinetic one)",
+        )
     toml = load_toml(args.config) if args.config is not None else {}
     cond = build_section(
         Conditions, toml.get("conditions"), conditions_overrides(args), "conditions"
