@@ -24,7 +24,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 from scipy import sparse
 from scipy.spatial import cKDTree
 
@@ -103,7 +103,8 @@ def face_polygons(
     The neighbours k are those of the pair list itself (every sphere's pairs, in a CSR
     adjacency); ``faces_of`` (pair indices, default all) selects the pairs whose faces are
     computed (the others only bound them; their entries stay 0). The loop over pairs and
-    their neighbours is compiled (:func:`_face_kernel`, numba, one thread).
+    their neighbours is compiled (:func:`_face_kernel`, numba, in blocks over its threads:
+    the same faces on any number of threads).
 
     ``nodes`` = (neck radius a per pair, m; cut-off: 0 for the face's equal-area radius r_c of
     its part within ``clip_radius_m``, else that fraction of ``clip_radius_m``; fractions t of
@@ -269,14 +270,35 @@ def _circle_cover(n, rad, h, c, s0, span, sign):
     return min(max(total / two_pi, 0.0), 1.0)
 
 
-@njit(cache=True, error_model="numpy", nogil=True)
+#: Rows per block of the face kernel's parallel loop (each block has its own buffers; a pair's
+#: face does not depend on the block or thread that computes it).
+_FACE_BLOCK = 4096
+
+
+@njit(cache=True, error_model="numpy", nogil=True, parallel=True)
 def _face_kernel(  # noqa: PLR0913
     x, r, pi, pj, which, cap, clip, box, start, nbr, area, disk, around,
     neck, cut, t_in, t_out, r_out, c_in, c_out,
 ):  # fmt: skip
-    """Fill ``area``, ``disk`` and ``around`` for :func:`face_polygons`: per pair its in-plane
-    frame, the starting polygon, then the half-planes of both spheres' other neighbours (i's
-    first, then j's) and of the box."""
+    """Fill ``area``, ``disk``, ``around`` (and the coverage) for :func:`face_polygons`, the
+    rows in blocks over numba's threads (:func:`_face_rows`)."""
+    n_blocks = (which.size + _FACE_BLOCK - 1) // _FACE_BLOCK
+    for k in prange(n_blocks):
+        _face_rows(
+            k * _FACE_BLOCK, min((k + 1) * _FACE_BLOCK, which.size),
+            x, r, pi, pj, which, cap, clip, box, start, nbr, area, disk, around,
+            neck, cut, t_in, t_out, r_out, c_in, c_out,
+        )  # fmt: skip
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def _face_rows(  # noqa: PLR0913
+    lo, hi, x, r, pi, pj, which, cap, clip, box, start, nbr, area, disk, around,
+    neck, cut, t_in, t_out, r_out, c_in, c_out,
+):  # fmt: skip
+    """The rows lo:hi of :func:`_face_kernel`: per pair its in-plane frame, the starting
+    polygon, then the half-planes of both spheres' other neighbours (i's first, then j's) and
+    of the box."""
     px = np.empty(_MAX_VERTICES)
     py = np.empty(_MAX_VERTICES)
     qx = np.empty(_MAX_VERTICES)
@@ -290,7 +312,7 @@ def _face_kernel(  # noqa: PLR0913
     pv = np.empty(3)
     qv = np.empty(3)
     n0 = _START_SIDES
-    for row in range(which.size):
+    for row in range(lo, hi):
         p = which[row]
         a, b = pi[p], pj[p]
         dx = x[b, 0] - x[a, 0]
