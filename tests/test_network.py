@@ -684,3 +684,32 @@ def test_slabs_that_would_share_a_sphere_are_refused():
         network_conductivity(pk, ConditionGrid(), NetworkOptions(plate_D=2.5, directions="x"))
     ok = network_conductivity(pk, ConditionGrid(), NetworkOptions(plate_D=0.5), SILICA)
     assert ok.flux_imbalance < 1e-8
+
+
+def test_faces_do_not_depend_on_the_threads():
+    """The face kernel runs in blocks of pairs over numba's threads; each face is computed
+    alone, so one thread and two give the same faces and coverage, bit for bit."""
+    import numba
+
+    from particlebed.network.conductances import film_nodes
+    from particlebed.network.solver import face_polygons, find_pairs
+
+    rng = np.random.default_rng(2)
+    x = rng.uniform(0, 12, (1500, 3))
+    r = np.full(len(x), 0.5)
+    i, j, _ = find_pairs(x, r, 1.0)
+    assert i.size > 3 * 4096  # several blocks
+    dist = np.linalg.norm(x[j] - x[i], axis=1)
+    t_in, _, t_out, _ = film_nodes()
+    kw = dict(cap_m=dist, clip_radius_m=np.minimum(r[i], r[j]), box_lo_m=x.min(0) - 0.5,
+              box_hi_m=x.max(0) + 0.5, nodes=(np.zeros(i.size), 0.0, t_in, t_out))  # fmt: skip
+    before = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one = face_polygons(x, r, i, j, **kw)
+        numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
+        two = face_polygons(x, r, i, j, **kw)
+    finally:
+        numba.set_num_threads(before)
+    for name in ("area_m2", "disk_area_m2", "surrounds_axis", "cover_inner", "cover_outer"):
+        assert np.array_equal(getattr(one, name), getattr(two, name)), name
