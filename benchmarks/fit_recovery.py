@@ -79,7 +79,8 @@ def main() -> None:
         f"FEM SC cell ({args.resolution}): meshed in {time.perf_counter() - t0:.1f} s, "
         f"{fem.mesh.n_elements} tetrahedra"
     )
-    recovery(fem, args.seeds, first=args.first_seed)
+    if args.seeds > 0:  # --seeds 0: the model error alone
+        recovery(fem, args.seeds, first=args.first_seed)
     clean = synthetic_measurements(fem, POINTS, TRUTH, 0.0)
     clean = [type(m)(**{**m.to_dict(), "k_std_W_mK": 0.02 * m.k_W_mK}) for m in clean]
     res = fit(clean, NetworkFitModel(sc_block))
