@@ -1,0 +1,29 @@
+"""The Python blocks of the docs run as written (docs/*.md, fenced as ```python), each in a
+fresh namespace in a scratch folder, so the documentation cannot drift from the API."""
+
+import re
+from pathlib import Path
+
+import pytest
+
+DOCS = Path(__file__).parents[1] / "docs"
+BLOCK = re.compile(r"^```python\n(.*?)^```", re.S | re.M)
+
+
+def _blocks() -> list[tuple[str, str]]:
+    out = []
+    for page in sorted(DOCS.glob("*.md")):
+        for n, code in enumerate(BLOCK.findall(page.read_text())):
+            out.append((f"{page.name}#{n}", code))
+    return out
+
+
+def test_the_docs_have_python_blocks():
+    names = [name for name, _ in _blocks()]
+    assert {"index.md#0", "fit.md#0", "architecture.md#0"} <= set(names)
+
+
+@pytest.mark.parametrize(("name", "code"), _blocks(), ids=[name for name, _ in _blocks()])
+def test_a_docs_python_block_runs(name, code, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    exec(compile(code, name, "exec"), {"__name__": "docs_block"})  # noqa: S102
