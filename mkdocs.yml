@@ -18,6 +18,7 @@ nav:
       - Thermal network (network): network.md
       - Fitting measurements (fit): fit.md
       - Hot-wire reduction (thw): hotwire.md
+  - Validation: validation.md
   - Theory and data:
       - Materials and radiation: materials.md
       - Architecture: architecture.md
