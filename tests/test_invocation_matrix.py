@@ -233,6 +233,25 @@ VALID_VALUES = {
         },
         {"config", "molecular_diameter"},  # a file; refused: no bed model uses it (below)
     ),
+    "thw-simulate": (
+        None,
+        {
+            "k": "0.2",
+            "rho_c": "2e6",
+            "q_per_length": "0.7",
+            "radius": "50um",
+            "model": "line-source",
+            "wire_rho_c": "3e6",
+            "wire_k": "50",
+            "sample_radius": "5mm",
+            "t_start": "0.1",
+            "t_end": "20",
+            "points": "100",
+            "noise": "0.001",
+            "seed": "3",
+        },
+        set(),
+    ),
 }
 
 
@@ -254,6 +273,8 @@ def test_every_option_changes_or_shows_in_the_output(command, inputs, capsys):
     the table holds every value option of the command but those left out with their reason."""
     base, values, left_out = VALID_VALUES[command]
     base = list(base or _base(command, inputs)) + ["--json"]
+    if command == "thw-simulate":
+        base += ["--out", str(inputs / "simulated.csv")]
     parser = build_parser()._subparsers._group_actions[0].choices[command]
     options = {
         a.dest

@@ -78,10 +78,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "line-source (the ideal Carslaw-Jaeger line)",
     )
     s.add_argument(
-        "--wire-rho-c", default="2.85e6", help="wire rho c, J/m^3 K (default 2.85e6, platinum)"
+        "--wire-rho-c", help="wire rho c, J/m^3 K (default 2.85e6, platinum; finite-wire only)"
     )
     s.add_argument(
-        "--wire-k", default="71.6", help="wire conductivity, W/m K (default 71.6, platinum)"
+        "--wire-k", help="wire conductivity, W/m K (default 71.6, platinum; finite-wire only)"
     )
     s.add_argument(
         "--sample-radius",
@@ -174,9 +174,17 @@ def run_simulate(args: argparse.Namespace) -> int:
     wire = {}
     if args.model == "finite-wire":
         wire = dict(
-            wire_volumetric_heat_capacity_J_m3K=parse_number(args.wire_rho_c, "wire_rho_c"),
-            wire_conductivity_W_mK=parse_number(args.wire_k, "wire_k"),
+            wire_volumetric_heat_capacity_J_m3K=parse_number(
+                "2.85e6" if args.wire_rho_c is None else args.wire_rho_c, "wire_rho_c"
+            ),
+            wire_conductivity_W_mK=parse_number(
+                "71.6" if args.wire_k is None else args.wire_k, "wire_k"
+            ),
         )
+    else:  # the line source has no wire: its options are refused, not ignored
+        for name in ("wire_rho_c", "wire_k"):
+            if getattr(args, name) is not None:
+                raise ParameterError(name, getattr(args, name), "none with --model line-source")
     sim = simulate(
         np.geomspace(t0, t1, n),
         parse_number(args.k, "k"),
@@ -199,6 +207,14 @@ def run_simulate(args: argparse.Namespace) -> int:
                 "n_points": int(sim.time_s.size),
                 "model": sim.model,
                 "conductivity_W_mK": sim.conductivity_W_mK,
+                "volumetric_heat_capacity_J_m3K": sim.volumetric_heat_capacity_J_m3K,
+                "q_per_length_W_m": sim.q_per_length_W_m,
+                "radius_m": sim.radius_m,
+                "sample_radius_m": sim.sample_radius_m,
+                "time_range_s": [t0, t1],
+                "noise_K": parse_number(args.noise, "noise"),
+                "seed": seed,
+                **wire,
             },
             True,
         )
