@@ -208,3 +208,39 @@ def test_the_uncertainty_covers_the_window_choice():
         assert r.k_std_W_mK == pytest.approx(np.hypot(r.k_std_fit_W_mK, r.k_std_window_W_mK))
         ratios.append(abs(r.k_W_mK - K) / r.k_std_W_mK)
     assert max(ratios) < 3.0 and sum(x < 2.0 for x in ratios) >= 6, ratios
+
+
+def test_inputs_a_record_would_not_use_are_refused():
+    """The heat rate given twice (q' and the current of a temperature or resistance record),
+    a wire length beside q', r0 beside q' on a temperature record and a tcr on a temperature
+    record are refused by name, not ignored; a voltage record still takes its current with q'."""
+    from particlebed.errors import ParameterError
+    from particlebed.hotwire.record import record_from_columns
+
+    t = np.geomspace(0.01, 10, 20)
+    dT = {"time_s": t, "temperature_rise_K": 0.1 * np.log(t) + 1}
+    ohm = {"time_s": t, "resistance_ohm": 100 * (1 + 3.85e-3 * (0.1 * np.log(t) + 1))}
+    for columns, kwargs, name in (
+        (dT, {"current_A": 0.5}, "current"),
+        (ohm, {"current_A": 0.5}, "current"),
+        (dT, {"length_m": 0.1}, "length"),
+        (dT, {"r0_ohm": 100.0}, "r0"),
+        (dT, {"tcr_1_K": 3.9e-3}, "tcr"),
+    ):
+        with pytest.raises(ParameterError, match=name):
+            record_from_columns(columns, q_per_length_W_m=1.0, **kwargs)
+    volts = {"time_s": t, "voltage_V": 0.5 * ohm["resistance_ohm"]}
+    rec = record_from_columns(volts, q_per_length_W_m=1.0, current_A=0.5, r0_ohm=100.0)
+    assert rec.q_per_length_W_m == 1.0
+    assert rec.temperature_rise_K == pytest.approx(dT["temperature_rise_K"], rel=1e-9)
+
+
+def test_a_sample_radius_without_the_wire_radius_is_refused():
+    """The penetration depth needs the diffusivity, which needs the wire radius: a sample
+    radius alone would be ignored, so it is refused by name."""
+    from particlebed.errors import ParameterError
+    from particlebed.hotwire.reduce import reduce_hot_wire
+
+    t = np.geomspace(0.01, 10, 40)
+    with pytest.raises(ParameterError, match="sample_radius"):
+        reduce_hot_wire(t, 0.1 * np.log(t) + 1, 1.0, sample_radius_m=5e-3)

@@ -233,6 +233,19 @@ VALID_VALUES = {
         },
         {"config", "molecular_diameter"},  # a file; refused: no bed model uses it (below)
     ),
+    "thw": (
+        None,
+        {
+            "q_per_length": "0.6",
+            "window": "1 10",
+            "slope_tolerance": "0.05",
+            "wire_radius": "38um",
+        },
+        # the wire's calibration: for resistance and voltage records, or without q (refused
+        # beside q on a temperature record); the sample radius needs the wire radius (refused
+        # alone): tests/test_hotwire.py
+        {"current", "length", "r0", "tcr", "sample_radius"},
+    ),
     "thw-simulate": (
         None,
         {
@@ -289,7 +302,7 @@ def test_every_option_changes_or_shows_in_the_output(command, inputs, capsys):
         if flag in argv:
             argv[argv.index(flag) + 1] = value
         else:
-            argv += [flag, value]
+            argv += [flag, *value.split()]
         assert _json_output(argv, capsys) != reference, flag
 
 

@@ -29,8 +29,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--r0", help="wire resistance at the measurement temperature, ohm")
     p.add_argument(
         "--tcr",
-        default="3.85e-3",
-        help="temperature coefficient of R, 1/K (default 3.85e-3, platinum)",
+        help="temperature coefficient of R, 1/K (default 3.85e-3, platinum; R or U records)",
     )
     p.add_argument(
         "--window",
@@ -130,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
         current_A=_opt(args.current, parse_number, "current"),
         length_m=_opt(args.length, parse_length, "length"),
         r0_ohm=_opt(args.r0, parse_number, "r0"),
-        tcr_1_K=parse_number(args.tcr, "tcr"),
+        tcr_1_K=_opt(args.tcr, parse_number, "tcr"),
     )
     result = reduce_hot_wire(
         rec.time_s,

@@ -67,7 +67,7 @@ def record_from_columns(
     current_A: float | None = None,
     length_m: float | None = None,
     r0_ohm: float | None = None,
-    tcr_1_K: float = 3.85e-3,
+    tcr_1_K: float | None = None,
 ) -> HotWireRecord:
     """Build a :class:`HotWireRecord` from CSV columns.
 
@@ -76,7 +76,13 @@ def record_from_columns(
     Resistance is converted with the wire's linear calibration R = R0 (1 + tcr dT) (platinum:
     tcr = 3.85e-3 1/K); voltage is first divided by the current. The heat rate is
     ``q_per_length_W_m`` if given, else q' = I^2 R0 / L (paper Eq. 1, R at the measurement
-    temperature). R0 defaults to the first resistance sample when not given.
+    temperature). R0 defaults to the first resistance sample when not given; ``tcr_1_K``
+    defaults to platinum's.
+
+    An input that would not be used is refused (:class:`ParameterError`), not ignored: ``tcr``
+    with a temperature record; with ``q_per_length_W_m`` given, ``length`` (the heat rate is
+    given), ``current`` unless the record is a voltage (it would give the heat rate twice)
+    and ``r0`` with a temperature record.
     """
     columns = canonical_columns(columns)
     if "time_s" not in columns:
@@ -96,9 +102,12 @@ def record_from_columns(
         check_range("length", length_m, 0, None, low_inclusive=False, unit=" m")
     if r0_ohm is not None:
         check_range("r0", r0_ohm, 0, None, low_inclusive=False, unit=" ohm")
-    check_range("tcr", tcr_1_K, 0, None, low_inclusive=False, unit=" 1/K")
     t = np.asarray(columns["time_s"], float)
     signal = found[0]
+    _refuse_unused(signal, q_per_length_W_m, current_A, length_m, r0_ohm, tcr_1_K)
+    if tcr_1_K is None:
+        tcr_1_K = PLATINUM_TCR_1_K
+    check_range("tcr", tcr_1_K, 0, None, low_inclusive=False, unit=" 1/K")
     r0 = r0_ohm
     if signal == "temperature_rise_K":
         dT = np.asarray(columns[signal], float)
@@ -126,3 +135,29 @@ def record_from_columns(
             )
         q = current_A**2 * r0 / length_m
     return HotWireRecord(t, dT, float(q), signal)
+
+
+#: Temperature coefficient of platinum's resistance, 1/K (the default calibration).
+PLATINUM_TCR_1_K = 3.85e-3
+
+
+def _refuse_unused(signal, q_per_length, current, length, r0, tcr) -> None:
+    """The inputs :func:`record_from_columns` would not use, refused in one line each."""
+    temperature = signal == "temperature_rise_K"
+    if temperature and tcr is not None:
+        raise ParameterError("tcr", tcr, "none for a temperature_rise_K record (no resistance)")
+    if q_per_length is None:
+        return
+    if length is not None:
+        raise ParameterError("length", length, "none with q_per_length (the heat rate is given)")
+    if current is not None and signal != "voltage_V":
+        raise ParameterError(
+            "current",
+            current,
+            "none with q_per_length: the heat rate would be given twice (current turns only a "
+            "voltage_V record into R)",
+        )
+    if r0 is not None and temperature:
+        raise ParameterError(
+            "r0", r0, "none with q_per_length and a temperature_rise_K record (not used)"
+        )

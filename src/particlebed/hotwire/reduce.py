@@ -64,6 +64,8 @@ class HotWireResult:
     k_std_window_W_mK: float = float("nan")
     residuals_K: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
     fit_mask: np.ndarray = field(default_factory=lambda: np.zeros(0, bool), repr=False)
+    #: the relative slope tolerance the window was chosen and checked with
+    slope_tolerance: float = 0.01
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -223,7 +225,8 @@ def reduce_hot_wire(
         (dT = s [ln(4 kappa t / r^2) - gamma_E]) and the heat's penetration depth
         sqrt(4 kappa t_end) is reported.
     sample_radius_m
-        If given together with ``wire_radius_m``, a window reaching times at which the heat has
+        With ``wire_radius_m`` (required: the penetration depth comes from the diffusivity,
+        which needs the wire radius), a window reaching times at which the heat has
         penetrated beyond the sample is flagged.
     slope_tolerance
         Relative spread of local slopes accepted inside an automatic window.
@@ -234,8 +237,16 @@ def reduce_hot_wire(
     if wire_radius_m is not None:
         check_range("wire_radius", wire_radius_m, 0, None, low_inclusive=False, unit=" m")
     if sample_radius_m is not None:
-        low = 0.0 if wire_radius_m is None else wire_radius_m
-        check_range("sample_radius", sample_radius_m, low, None, low_inclusive=False, unit=" m")
+        if wire_radius_m is None:  # it would not be used: refused, not ignored
+            raise ParameterError(
+                "sample_radius",
+                sample_radius_m,
+                "only with wire_radius (the penetration depth needs the diffusivity, which "
+                "the intercept gives with the wire radius)",
+            )
+        check_range(
+            "sample_radius", sample_radius_m, wire_radius_m, None, low_inclusive=False, unit=" m"
+        )
     t = np.asarray(time_s, float)
     y = np.asarray(temperature_rise_K, float)
     x = np.log(t)
@@ -325,4 +336,5 @@ def reduce_hot_wire(
         k_std_window_W_mK=float(k_window_std),
         residuals_K=res,
         fit_mask=mask,
+        slope_tolerance=float(slope_tolerance),
     )
