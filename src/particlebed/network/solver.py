@@ -1,15 +1,16 @@
 """Graph of the bed and its Kirchhoff solve: pairs, cut-off radii, Laplacian, isothermal plates.
 
 Vectorised numpy / scipy (a k-d tree for the neighbours, no Python loop over pairs) and one
-compiled (numba) loop for the Voronoi faces:
+compiled (numba) loop for the Voronoi faces, in blocks over numba's threads:
 
 - :func:`find_pairs`: every pair whose surface gap is below ``max_gap_m`` (cKDTree).
 - :func:`face_polygons`: each pair's face of the radical (power) Voronoi tessellation, exactly:
   the polygon of the pair's radical plane that the radical planes of the two spheres' other
-  neighbours leave (half-plane clipping), its area and its part within the smaller radius of
-  the axis (where the film reaches; beyond R the lines parallel to the axis no longer meet
-  both spheres). A face that does not contain the axis point (an off-axis neighbour) has no
-  film but keeps its area (the gas matrix).
+  neighbours leave (half-plane clipping), its area, its part within the smaller radius of the
+  axis (the near-contact film's reach) and, on request, its angle on the circles of the
+  film's quadrature radii (the radial tubes' weights). A face that does not contain the axis
+  point (an off-axis neighbour) has no near-contact film; its gas is in the tubes and the
+  matrix.
 - :func:`laplacian` and :func:`solve_plates`: the weighted graph Laplacian, nodes of the two
   plates held at 0 and 1, the rest solved by conjugate gradients preconditioned by pyamg's
   smoothed aggregation, with the inner products and the coarsest level's solve of
