@@ -23,27 +23,21 @@ from pathlib import Path
 import numpy as np
 
 from particlebed.io.packing import read_packing
-from particlebed.network.api import _local_k, _regions, _solve_direction, pair_geometry
+from particlebed.network.api import _local_k, _regions, _solve_direction, box_shares, pair_geometry
 from particlebed.network.conductances import pair_conductances
 from particlebed.physics.conditions import ConditionGrid
 from particlebed.physics.solid import load_material
-from particlebed.structure.volumes import sphere_box_volumes
 
 sys.path.insert(0, str(Path(__file__).parent))
 from network_vs_fem import pathway_shares  # noqa: E402
 
 
 def cube_weights(pk, centre, edge, share_r):
-    """Each sphere's share of the cube (fraction of a sphere of its cell's mean volume inside),
-    and the spheres whose centres lie inside."""
+    """Each sphere's share of the cube (``api.box_shares``: the fraction of a sphere of its
+    cell's mean volume inside), and the spheres whose centres lie inside."""
     lo, hi = np.asarray(centre) - edge / 2, np.asarray(centre) + edge / 2
     x = pk.positions_m
-    w = np.zeros(pk.n_particles)
-    near = np.all((x > lo - share_r[:, None]) & (x < hi + share_r[:, None]), axis=1)
-    w[near] = sphere_box_volumes(x[near], share_r[near], lo, hi) / (
-        4.0 / 3.0 * np.pi * share_r[near] ** 3
-    )
-    return w, np.all((x >= lo) & (x <= hi), axis=1)
+    return box_shares(x, share_r, lo, hi), np.all((x >= lo) & (x <= hi), axis=1)
 
 
 def main() -> None:
@@ -95,11 +89,10 @@ def main() -> None:
         ks = mat.conductivity(T + 0.5)
         pc = pair_conductances(geom, ks, gi.state.conductivity_W_mK, gi.jump_distance_m)
         bulk, local, temp = network_ks(pc.total_W_K)
-        shares.append((T, P, st, pathway_shares(geom, pc, temp, pair_weight)))
+        shares.append((T, P, st, bulk, pathway_shares(geom, pc, temp, pair_weight)))
         mean_fem = st["k_sg_W_mK"]
         fem_cubes = [pc[(round(T, 2), round(P, 1))]["k_sg_W_mK"] for pc in per_cube]
         per = [100 * (a / b - 1) for a, b in zip(local, fem_cubes, strict=True)]
-        st["_bulk"] = bulk
         dev_bulk.append(100 * (bulk / mean_fem - 1))
         dev_regions.append(100 * (np.mean(local) / mean_fem - 1))
         dev_cubes += per
@@ -133,12 +126,12 @@ def main() -> None:
         "| matrix |"
     )
     print("|---|---|---|---|---|---|---|---|")
-    for T, P, st, sh in shares:
+    for T, P, st, bulk, sh in shares:
         ks_t = mat.conductivity(T + 0.5)
         fem_share = 100 * st["k_s_W_mK"] / st["k_sg_W_mK"]
         print(
             f"| {T - 273.15:.0f} | {P / 133.322:.0f} | {fem_share:.1f} % "
-            f"| {100 * ks_t * s_bulk / st['_bulk']:.1f} % | "
+            f"| {100 * ks_t * s_bulk / bulk:.1f} % | "
             + " | ".join(f"{100 * v:.1f} %" for v in sh)
             + " |"
         )

@@ -650,10 +650,7 @@ def _face_area_cutoff(x, r, i, j, dist, r_min, cutoff, box=None) -> tuple:
     of the face's part within the smaller radius, or ``cutoff`` times that radius; 0 where the
     face does not contain the axis point (an off-axis neighbour: no near-contact film, its
     gas in the radial tubes of ``conductances.outer_film`` and the matrix)."""
-    box = _centre_box(x, r) if box is None else box
-    faces = face_polygons(
-        x, r, i, j, cap_m=dist, clip_radius_m=r_min, box_lo_m=box[0], box_hi_m=box[1]
-    )
+    faces = _polygons(x, r, i, j, dist, r_min, box)
     area = faces.area_m2
     if cutoff == "face":
         rc = np.where(faces.surrounds_axis, np.sqrt(faces.disk_area_m2 / np.pi), 0.0)
@@ -668,19 +665,18 @@ def _film_cover(x, r, i, j, dist, r_min, cutoff, neck, rows, box=None):
     of ``rows``; the necks ``neck`` (m, per pair of i, j) start the inner nodes)."""
     from particlebed.network.conductances import film_nodes
 
-    box = _centre_box(x, r) if box is None else box
     t_in, _, t_out, _ = film_nodes()
+    cut = 0.0 if cutoff == "face" else float(cutoff)
+    return _polygons(x, r, i, j, dist, r_min, box, faces_of=rows, nodes=(neck, cut, t_in, t_out))
+
+
+def _polygons(x, r, i, j, dist, r_min, box, **more):
+    """:func:`solver.face_polygons` of the pairs (i, j) as the network takes them: clipped from
+    the polygon about the circle of radius d, the disk of the smaller radius, inside ``box``
+    (default :func:`_centre_box`); ``more``: its ``faces_of`` and ``nodes``."""
+    lo, hi = _centre_box(x, r) if box is None else box
     return face_polygons(
-        x,
-        r,
-        i,
-        j,
-        cap_m=dist,
-        clip_radius_m=r_min,
-        box_lo_m=box[0],
-        box_hi_m=box[1],
-        faces_of=rows,
-        nodes=(neck, 0.0 if cutoff == "face" else float(cutoff), t_in, t_out),
+        x, r, i, j, cap_m=dist, clip_radius_m=r_min, box_lo_m=lo, box_hi_m=hi, **more
     )
 
 
@@ -821,10 +817,7 @@ def _regions(pk: Packing, plate_D: float, bulk_D: float) -> dict:
         near = np.all((x > blo - r[:, None]) & (x < bhi + r[:, None]), axis=1)
         phi = sphere_box_volumes(x[near], r[near], blo, bhi).sum() / float(np.prod(bhi - blo))
         share_r = r * float(np.clip(phi, 0.05, 0.74)) ** (-1.0 / 3.0)
-        near = np.all((x > blo - share_r[:, None]) & (x < bhi + share_r[:, None]), axis=1)
-        weight[near] = sphere_box_volumes(x[near], share_r[near], blo, bhi) / (
-            4.0 / 3.0 * np.pi * share_r[near] ** 3
-        )
+        weight = box_shares(x, share_r, blo, bhi)
     return {
         "bulk": bulk,
         "bulk_weight": weight,
@@ -839,6 +832,22 @@ def _regions(pk: Packing, plate_D: float, bulk_D: float) -> dict:
         "bulk_lo": lo + bulk_D * d,
         "bulk_hi": hi - bulk_D * d,
     }
+
+
+def box_shares(
+    positions_m: np.ndarray, share_radii_m: np.ndarray, lo_m: np.ndarray, hi_m: np.ndarray
+) -> np.ndarray:
+    """Each sphere's share of the box lo..hi (m): the fraction inside it of a sphere of radius
+    ``share_radii_m`` about its centre (the bulk's and any region's weights)."""
+    from particlebed.structure.volumes import sphere_box_volumes
+
+    x, share_r = positions_m, share_radii_m
+    weight = np.zeros(len(x))
+    near = np.all((x > lo_m - share_r[:, None]) & (x < hi_m + share_r[:, None]), axis=1)
+    weight[near] = sphere_box_volumes(x[near], share_r[near], lo_m, hi_m) / (
+        4.0 / 3.0 * np.pi * share_r[near] ** 3
+    )
+    return weight
 
 
 def _fit_gradient(x: np.ndarray, t: np.ndarray) -> np.ndarray:
